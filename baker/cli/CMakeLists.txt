@@ -1,0 +1,1 @@
+# fas-bake and fas-eval command-line tools (argv -> BakeConfig -> formats + baker).

@@ -1,0 +1,7 @@
+#include "fas/baker/version.h"
+
+namespace fas {
+
+const char* versionString() { return "fas " FAS_VERSION; }
+
+}  // namespace fas

@@ -1,0 +1,4 @@
+if(TARGET glm::glm)
+  return()
+endif()
+find_package(glm REQUIRED)

@@ -1,0 +1,4 @@
+if(TARGET OpenEXR::OpenEXR)
+  return()
+endif()
+find_package(OpenEXR REQUIRED)

@@ -1,0 +1,4 @@
+if(TARGET tinyobjloader::tinyobjloader)
+  return()
+endif()
+find_package(tinyobjloader REQUIRED)

@@ -1,0 +1,1 @@
+# Examples: each a small program against the public API.

@@ -1,0 +1,3 @@
+fas_add_test(test_baker
+  SOURCES test_version.cpp
+  LIBS fas::baker)

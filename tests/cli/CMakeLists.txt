@@ -1,0 +1,1 @@
+# CLI end-to-end tests (fas-bake on real and hostile inputs).

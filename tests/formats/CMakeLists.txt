@@ -1,0 +1,3 @@
+fas_add_test(test_formats
+  SOURCES test_io.cpp
+  LIBS fas::formats)
