@@ -1,3 +1,3 @@
 fas_add_test(test_formats
-  SOURCES test_io.cpp
+  SOURCES test_io.cpp test_ply.cpp test_ply_real.cpp
   LIBS fas::formats)
