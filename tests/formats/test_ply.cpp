@@ -508,3 +508,43 @@ TEST_CASE("writePlyToMemory") {
     rmdir(tmpl);
   }
 }
+
+TEST_CASE("readPlyFromMemory never reads out of bounds on damaged files") {
+  // Under ASan/UBSan these would catch any read past the buffer; in any build every outcome must
+  // be a clean true/false with a one-line message on false.
+  const Surfels s = makeSurfels(6, 3);
+  for (PlyEncoding enc : kEncodings) {
+    INFO(encodingName(enc));
+    const std::vector<uint8_t> good = emitPly(
+        {unknownElement("camera", 2), vertexElement(s, 5), faceElement({{0, 1, 2}, {2, 3, 4, 5}}),
+         PlyElement{"tristrips", {{"int", "vertex_indices", true, "int"}}, {{{0, 1, 2, 3, -1, 4, 5, 0}}}}},
+        enc);
+    REQUIRE(readBytes(good).ok);
+    DYNAMIC_SECTION("a file cut at every length (" << encodingName(enc) << ")") {
+      for (size_t len = 0; len < good.size(); ++len) {
+        // An exact-size copy, so a read past `len` is a read past the allocation.
+        const std::vector<uint8_t> cut(good.begin(), good.begin() + std::ptrdiff_t(len));
+        const Result r = readBytes(cut);
+        if (!r.ok) {
+          REQUIRE(startsWith(r.error, "t.ply: "));
+          REQUIRE(r.error.find('\n') == std::string::npos);
+        }
+      }
+    }
+    DYNAMIC_SECTION("a file with seeded random bytes overwritten (" << encodingName(enc) << ")") {
+      fas::test::Rng rng(99);
+      for (int trial = 0; trial < 2000; ++trial) {
+        std::vector<uint8_t> bad = good;
+        const int flips = 1 + int(rng.next() % 4);
+        for (int f = 0; f < flips; ++f) bad[size_t(rng.next() % bad.size())] = uint8_t(rng.next());
+        const Result r = readBytes(bad);
+        if (!r.ok) {
+          REQUIRE(startsWith(r.error, "t.ply: "));
+          REQUIRE(r.error.find('\n') == std::string::npos);
+        } else {
+          for (uint32_t idx : r.model.triangles) REQUIRE(idx < r.model.vertexCount());
+        }
+      }
+    }
+  }
+}
