@@ -417,6 +417,18 @@ void convertColorColumn(Type t, float* dst, size_t dst_stride, const uint8_t* sr
     dst[i * dst_stride] = srgbToLinear(colorUnit(loadAsDouble<Swap>(src + i * src_stride, t), t, clamped));
 }
 
+// Fan triangulation of one face: (i0, i1, i2), (i0, i2, i3), ...
+struct FanSink {
+  uint64_t k = 0;
+  uint32_t first = 0, prev = 0;
+};
+// Triangle strip: strip-local triangle j is (v_j, v_j+1, v_j+2) for even j and
+// (v_j+1, v_j, v_j+2) for odd j, so every triangle keeps the strip's orientation. -1 ends a strip.
+struct StripSink {
+  uint64_t k = 0;  // vertices in the current strip
+  uint32_t a = 0, b = 0;
+};
+
 class Reader {
  public:
   Reader(const uint8_t* data, size_t size, const std::string& name, const Header& header,
@@ -445,13 +457,54 @@ class Reader {
   bool readAscii(const Element& e);
   bool validate();
 
-  // Index sinks: faces (fan) and strips (alternating winding).
-  bool addTriangle(uint32_t a, uint32_t b, uint32_t c) {
+  void addTriangle(uint32_t a, uint32_t b, uint32_t c) {
     if (a == b || b == c || a == c) {
       ++stats_.degenerate_dropped;
-      return true;
+      return;
     }
     model_.triangles.insert(model_.triangles.end(), {a, b, c});
+  }
+  bool checkIndex(const Element& e, uint64_t r, int64_t v) {
+    if (v < 0 || uint64_t(v) >= vertex_count_)
+      return recordFail(e, r, "vertex index " + std::to_string(v) + " out of range (" +
+                                  std::to_string(vertex_count_) + " vertices)");
+    return true;
+  }
+  // Entry v of face r's index list.
+  bool faceIndex(FanSink& fan, const Element& e, uint64_t r, int64_t v) {
+    if (!checkIndex(e, r, v)) return false;
+    const uint32_t u = uint32_t(v);
+    if (fan.k == 0) {
+      fan.first = u;
+    } else if (fan.k >= 2) {
+      ++stats_.face_triangles;
+      addTriangle(fan.first, fan.prev, u);
+    }
+    fan.prev = u;
+    ++fan.k;
+    return true;
+  }
+  void faceEnd(uint64_t count) {
+    ++polygons_;
+    if (count < 3) ++stats_.short_faces_dropped;
+  }
+  // Entry v of a tristrips record's index list.
+  bool stripIndex(StripSink& strip, const Element& e, uint64_t r, int64_t v) {
+    if (v == -1) {
+      strip.k = 0;
+      return true;
+    }
+    if (!checkIndex(e, r, v)) return false;
+    const uint32_t u = uint32_t(v);
+    if (strip.k == 0) ++stats_.strips;
+    if (strip.k >= 2) {
+      ++stats_.strip_triangles;
+      if (strip.k % 2 == 0) addTriangle(strip.a, strip.b, u);
+      else addTriangle(strip.b, strip.a, u);
+    }
+    strip.a = strip.b;
+    strip.b = u;
+    ++strip.k;
     return true;
   }
 
@@ -466,24 +519,11 @@ class Reader {
   uint64_t vertex_count_ = 0;
   std::vector<Column> columns_;
   uint64_t polygons_ = 0;
+  size_t line_no_ = 0;  // ASCII: number of the line last read (1-based, header included)
 
  public:
   uint64_t polygons() const { return polygons_; }
-  std::vector<std::string> warnings;
-  // ASCII line cursor state.
-  size_t line_no_ = 0;
-};
-
-// Fan triangulation of one face: (i0, i1, i2), (i0, i2, i3), ...
-struct FanSink {
-  uint64_t k = 0;
-  uint32_t first = 0, prev = 0;
-};
-// Triangle strip: strip-local triangle j is (v_j, v_j+1, v_j+2) for even j and
-// (v_j+1, v_j, v_j+2) for odd j, so every triangle keeps the strip's orientation. -1 ends a strip.
-struct StripSink {
-  uint64_t k = 0;  // vertices in the current strip
-  uint32_t a = 0, b = 0;
+  std::vector<std::string> warnings;  // without the "<name>: " prefix
 };
 
 bool Reader::checkCount(const Element& e) {
@@ -752,16 +792,6 @@ const char* typeName(Type t) {
 
 }  // namespace
 
-// Sinks shared by both encodings. Each returns false with error_ set on a bad index.
-namespace {
-template <class Fail>
-bool checkIndex(int64_t v, uint64_t vertex_count, Fail&& fail) {
-  if (v < 0 || uint64_t(v) >= vertex_count)
-    return fail("vertex index " + std::to_string(v) + " out of range (" + std::to_string(vertex_count) +
-                " vertices)");
-  return true;
-}
-}  // namespace
 
 bool Reader::readAscii(const Element& e) {
   const char* text = reinterpret_cast<const char*>(data_);
@@ -797,7 +827,7 @@ bool Reader::readAscii(const Element& e) {
       AsciiLine copy = line;
       if (copy.next(probe)) break;
     }
-    const std::string where = " (line " + std::to_string(line_no_) + ")";
+    auto where = [&] { return " (line " + std::to_string(line_no_) + ")"; };
     auto lfail = [&](const std::string& problem) { return recordFail(e, r, problem); };
     FanSink fan;
     strip.k = 0;  // a record's strips never continue into the next record
@@ -805,10 +835,10 @@ bool Reader::readAscii(const Element& e) {
       const Property& p = e.props[i];
       std::string_view tok;
       if (!p.is_list) {
-        if (!line.next(tok)) return lfail("too few values" + where);
+        if (!line.next(tok)) return lfail("too few values" + where());
         double v;
         if (!parseAsciiValue(tok, p.type, v))
-          return lfail("invalid " + std::string(typeName(p.type)) + " value '" + std::string(tok) + "'" + where);
+          return lfail("invalid " + std::string(typeName(p.type)) + " value '" + std::string(tok) + "'" + where());
         const int c = column_of[i];
         if (c >= 0) {
           const Column& col = columns_[size_t(c)];
@@ -818,11 +848,11 @@ bool Reader::readAscii(const Element& e) {
         }
         continue;
       }
-      if (!line.next(tok)) return lfail("too few values" + where);
+      if (!line.next(tok)) return lfail("too few values" + where());
       double cv;
       if (!parseAsciiValue(tok, p.count_type, cv))
-        return lfail("invalid list count '" + std::string(tok) + "'" + where);
-      if (cv < 0) return lfail("negative list count " + std::string(tok) + where);
+        return lfail("invalid list count '" + std::string(tok) + "'" + where());
+      if (cv < 0) return lfail("negative list count " + std::string(tok) + where());
       const uint64_t count = uint64_t(cv);
       const bool wanted = int(i) == list_prop;
       if (wanted && !isIntegerType(p.type))
@@ -830,47 +860,18 @@ bool Reader::readAscii(const Element& e) {
       for (uint64_t k = 0; k < count; ++k) {
         if (!line.next(tok))
           return lfail("list claims " + std::to_string(count) + " entries but the line has " + std::to_string(k) +
-                       where);
+                       where());
         double v;
         if (!parseAsciiValue(tok, p.type, v))
-          return lfail("invalid " + std::string(typeName(p.type)) + " value '" + std::string(tok) + "'" + where);
+          return lfail("invalid " + std::string(typeName(p.type)) + " value '" + std::string(tok) + "'" + where());
         if (!wanted) continue;
         const int64_t idx = int64_t(v);
-        if (is_strip) {
-          if (idx == -1) {
-            strip.k = 0;
-            continue;
-          }
-          if (!checkIndex(idx, vertex_count_, lfail)) return false;
-          const uint32_t u = uint32_t(idx);
-          if (strip.k == 0) ++stats_.strips;
-          if (strip.k >= 2) {
-            ++stats_.strip_triangles;
-            if (strip.k % 2 == 0) addTriangle(strip.a, strip.b, u);
-            else addTriangle(strip.b, strip.a, u);
-          }
-          strip.a = strip.b;
-          strip.b = u;
-          ++strip.k;
-        } else {
-          if (!checkIndex(idx, vertex_count_, lfail)) return false;
-          const uint32_t u = uint32_t(idx);
-          if (fan.k == 0) fan.first = u;
-          else if (fan.k >= 2) {
-            ++stats_.face_triangles;
-            addTriangle(fan.first, fan.prev, u);
-          }
-          fan.prev = u;
-          ++fan.k;
-        }
+        if (!(is_strip ? stripIndex(strip, e, r, idx) : faceIndex(fan, e, r, idx))) return false;
       }
-      if (wanted && is_face) {
-        ++polygons_;
-        if (count < 3) ++stats_.short_faces_dropped;
-      }
+      if (wanted && is_face) faceEnd(count);
     }
     std::string_view extra;
-    if (line.next(extra)) return lfail("more values than the header declares" + where);
+    if (line.next(extra)) return lfail("more values than the header declares" + where());
   }
   return true;
 }
@@ -891,52 +892,24 @@ bool Reader::readBinary(const Element& e) {
   if (list_prop >= 0 && !isIntegerType(e.props[size_t(list_prop)].type))
     return fail("element " + e.name + ": index list '" + e.props[size_t(list_prop)].name +
                 "' has non-integer type " + typeName(e.props[size_t(list_prop)].type));
-  const uint64_t nv = vertex_count_;
   if (is_face && list_prop >= 0) {
+    // Most faces are triangles; the count was checked against the bytes present.
+    model_.triangles.reserve(model_.triangles.size() + 3 * size_t(e.count));
     auto sink = [&](uint64_t r, uint64_t count, auto&& index) {
-      ++polygons_;
-      if (count < 3) ++stats_.short_faces_dropped;
-      auto lfail = [&](const std::string& problem) { return recordFail(e, r, problem); };
-      uint32_t first = 0, prev = 0;
-      for (uint64_t k = 0; k < count; ++k) {
-        const int64_t v = index(k);
-        if (!checkIndex(v, nv, lfail)) return false;
-        const uint32_t u = uint32_t(v);
-        if (k == 0) first = u;
-        else if (k >= 2) {
-          ++stats_.face_triangles;
-          addTriangle(first, prev, u);
-        }
-        prev = u;
-      }
+      FanSink fan;
+      for (uint64_t k = 0; k < count; ++k)
+        if (!faceIndex(fan, e, r, index(k))) return false;
+      faceEnd(count);
       return true;
     };
     return readListsBinary<Swap>(e, list_prop, sink);
   }
   if (is_strip && list_prop >= 0) {
-    // One strip state across records: a record normally holds all strips, -1 separated.
-    StripSink strip;
     auto sink = [&](uint64_t r, uint64_t count, auto&& index) {
-      auto lfail = [&](const std::string& problem) { return recordFail(e, r, problem); };
-      strip.k = 0;
-      for (uint64_t k = 0; k < count; ++k) {
-        const int64_t v = index(k);
-        if (v == -1) {
-          strip.k = 0;
-          continue;
-        }
-        if (!checkIndex(v, nv, lfail)) return false;
-        const uint32_t u = uint32_t(v);
-        if (strip.k == 0) ++stats_.strips;
-        if (strip.k >= 2) {
-          ++stats_.strip_triangles;
-          if (strip.k % 2 == 0) addTriangle(strip.a, strip.b, u);
-          else addTriangle(strip.b, strip.a, u);
-        }
-        strip.a = strip.b;
-        strip.b = u;
-        ++strip.k;
-      }
+      StripSink strip;  // a record's strips never continue into the next record
+      model_.triangles.reserve(model_.triangles.size() + 3 * size_t(count));  // count is backed by bytes
+      for (uint64_t k = 0; k < count; ++k)
+        if (!stripIndex(strip, e, r, index(k))) return false;
       return true;
     };
     return readListsBinary<Swap>(e, list_prop, sink);
