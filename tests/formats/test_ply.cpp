@@ -13,6 +13,7 @@
 
 #include "common/synthetic.h"
 #include "fas/data/color.h"
+#include "fas/formats/io.h"
 #include "fas/formats/ply.h"
 #include "ply_fixture.h"
 
@@ -351,6 +352,33 @@ TEST_CASE("readPlyFromMemory rejects bad input with a one-line message") {
                   "tristrips 0: vertex index 9 out of range (4 vertices)");
     }
   }
+  SECTION("malformed header lines") {
+    expectError(readText("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float x\nend_header\n"),
+                "header line 5: duplicate property 'x' in element 'vertex'");
+    expectError(readText("ply\nformat ascii 1.0\nelement vertex 1\nelement vertex 2\nend_header\n"),
+                "header line 4: duplicate element 'vertex'");
+    expectError(readText("ply\nformat ascii 1.0\nproperty float x\nend_header\n"),
+                "header line 3: property before any element");
+    expectError(readText("ply\nformat ascii 1.0\nelemnt vertex 1\nend_header\n"),
+                "header line 3: unknown header keyword 'elemnt'");
+    expectError(readText("ply\nformat ascii 1.0\nelement vertex -3\nend_header\n"),
+                "header line 3: invalid element count '-3'");
+    expectError(readText("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nelement junk 5\nend_header\n"),
+                "element 'junk' has 5 records but no properties");
+  }
+  SECTION("ASCII values that do not fit their type") {
+    const std::string h = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                          "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n";
+    expectError(readText(h + "0 0 1e400 1 2 3\n"), "vertex 0: invalid float value '1e400' (line 11)");
+    expectError(readText(h + "0 0 0 1 300 3\n"), "vertex 0: invalid uchar value '300' (line 11)");
+    expectError(readText(h + "0 0 0 1 -1 3\n"), "vertex 0: invalid uchar value '-1' (line 11)");
+    expectError(readText(h + "0 0 0 1 2.5 3\n"), "vertex 0: invalid uchar value '2.5' (line 11)");
+  }
+  SECTION("a negative binary list count") {
+    std::vector<uint8_t> bytes = emitPly({simpleVertices(3), faceElement({{0, 1, 2}}, "char")}, PlyEncoding::kBinaryLe);
+    bytes[bytes.size() - 13] = 0xff;  // the count byte: -1
+    expectError(readBytes(bytes), "face 0: negative list count -1");
+  }
   SECTION("a face index list of float type") {
     expectError(readBytes(emitPly({simpleVertices(3), faceElement({{0, 1, 2}}, "uchar", "float")}, PlyEncoding::kBinaryLe)),
                 "element face: index list 'vertex_indices' has non-integer type float");
@@ -442,6 +470,21 @@ TEST_CASE("readPlyFromMemory fixes record-level problems with one warning each")
     REQUIRE(r.ok);
     REQUIRE(r.report.warnings == std::vector<std::string>{"t.ply: 5 bytes after the last element ignored"});
   }
+  SECTION("ASCII records beyond the header's count are ignored with a warning") {
+    const Result r = readText("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                              "property float z\nend_header\n0 1 2\n3 4 5\n \n");
+    REQUIRE(r.ok);
+    REQUIRE(r.model.positions == std::vector<float>{0, 1, 2});
+    REQUIRE(r.report.warnings == std::vector<std::string>{"t.ply: 8 bytes after the last element ignored"});
+  }
+  SECTION("a face element without an index list is ignored with a warning") {
+    PlyElement faces{"face", {{"int", "material"}}, {{{1}}, {{2}}}};
+    const Result r = readBytes(emitPly({simpleVertices(3), faces}, PlyEncoding::kBinaryBe));
+    REQUIRE(r.ok);
+    REQUIRE(r.model.triangles.empty());
+    REQUIRE(r.report.warnings ==
+            std::vector<std::string>{"t.ply: element face has no vertex_indices list; its 2 records are ignored"});
+  }
   SECTION("CRLF line ends, blank lines and obj_info are accepted in ASCII") {
     const Result r = readText("ply\r\nformat ascii 1.0\r\nobj_info scanner 1\r\nelement vertex 2\r\nproperty float x\r\n"
                               "property float y\r\nproperty float z\r\nend_header\r\n0 1 2\r\n\r\n3 4 5\r\n");
@@ -449,6 +492,35 @@ TEST_CASE("readPlyFromMemory fixes record-level problems with one warning each")
     REQUIRE(r.model.positions == std::vector<float>{0, 1, 2, 3, 4, 5});
     REQUIRE(r.report.warnings.empty());
   }
+}
+
+TEST_CASE("readPly") {
+  char tmpl[] = "/tmp/fas_test_ply_XXXXXX";
+  REQUIRE(mkdtemp(tmpl) != nullptr);
+  const std::string dir = tmpl;
+  fas::InputModel model;
+  fas::ReadReport report;
+  std::string error;
+  SECTION("a missing file is an error naming the file") {
+    REQUIRE_FALSE(fas::readPly(dir + "/none.ply", model, report, error));
+    REQUIRE(startsWith(error, dir + "/none.ply: cannot open file"));
+  }
+  SECTION("an empty file is an error saying so") {
+    const std::string path = dir + "/empty.ply";
+    REQUIRE(fas::writeFileAtomic(path, "", 0, error));
+    REQUIRE_FALSE(fas::readPly(path, model, report, error));
+    REQUIRE(error == path + ": file is empty (0 bytes)");
+    std::remove(path.c_str());
+  }
+  SECTION("errors and warnings name the file by its path") {
+    const std::string path = dir + "/bad.ply";
+    const std::string text = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n0 0\n";
+    REQUIRE(fas::writeFileAtomic(path, text.data(), text.size(), error));
+    REQUIRE_FALSE(fas::readPly(path, model, report, error));
+    REQUIRE(error == path + ": element vertex has no 'z' property");
+    std::remove(path.c_str());
+  }
+  rmdir(dir.c_str());
 }
 
 TEST_CASE("writePlyToMemory") {
