@@ -692,6 +692,7 @@ bool Reader::readVerticesBinary(const Element& e) {
 template <bool Swap, class Sink>
 bool Reader::readListsBinary(const Element& e, int list_prop, Sink& sink) {
   const size_t n = size_t(e.count);
+  if (n == 0) return true;  // also covers elements without properties (record_size 0)
   if (e.fixed_size) {
     if (n > (size_ - pos_) / e.record_size) {
       const uint64_t whole = (size_ - pos_) / e.record_size;

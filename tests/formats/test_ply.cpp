@@ -485,6 +485,13 @@ TEST_CASE("readPlyFromMemory fixes record-level problems with one warning each")
     REQUIRE(r.report.warnings ==
             std::vector<std::string>{"t.ply: element face has no vertex_indices list; its 2 records are ignored"});
   }
+  SECTION("an empty element without properties is accepted in every encoding [fuzz]") {
+    for (PlyEncoding enc : kEncodings) {
+      const Result r = readBytes(emitPly({simpleVertices(2), PlyElement{"tristrips", {}, {}}}, enc));
+      REQUIRE(r.ok);
+      REQUIRE(r.model.vertexCount() == 2);
+    }
+  }
   SECTION("CRLF line ends, blank lines and obj_info are accepted in ASCII") {
     const Result r = readText("ply\r\nformat ascii 1.0\r\nobj_info scanner 1\r\nelement vertex 2\r\nproperty float x\r\n"
                               "property float y\r\nproperty float z\r\nend_header\r\n0 1 2\r\n\r\n3 4 5\r\n");
