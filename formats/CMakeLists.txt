@@ -5,7 +5,10 @@ add_library(fas_formats STATIC)
 add_library(fas::formats ALIAS fas_formats)
 target_sources(fas_formats PRIVATE
   src/io.cpp
+  src/gltf_reader.cpp
+  src/image.cpp
   src/model_reader.cpp
+  src/obj_reader.cpp
 )
 target_include_directories(fas_formats PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

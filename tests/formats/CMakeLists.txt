@@ -1,3 +1,3 @@
 fas_add_test(test_formats
-  SOURCES test_io.cpp
+  SOURCES test_io.cpp test_gltf_reader.cpp test_obj.cpp
   LIBS fas::formats)

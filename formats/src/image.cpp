@@ -1,0 +1,116 @@
+// Image decoding (stb_image) and PNG encoding (stb_image_write). libstb carries the
+// implementations; this file only includes the headers.
+#include "fas/formats/image.h"
+
+#include <stb_image.h>
+#include <stb_image_write.h>
+
+#include <cstring>
+
+#include "fas/formats/io.h"
+
+namespace fas {
+
+bool decodeImage(const uint8_t* data, size_t size, const std::string& name, Image& image,
+                 std::string& error) {
+  image = Image{};
+  if (size == 0) {
+    error = name + ": cannot decode image (no data)";
+    return false;
+  }
+  // stb takes an int length.
+  if (size > size_t(0x7fffffff)) {
+    error = name + ": cannot decode image (larger than 2 GiB)";
+    return false;
+  }
+  const int length = int(size);
+  if (stbi_is_hdr_from_memory(data, length)) {
+    error = name + ": HDR (Radiance) images are not supported as textures";
+    return false;
+  }
+  int width = 0, height = 0, channels = 0;
+  if (!stbi_info_from_memory(data, length, &width, &height, &channels)) {
+    const char* reason = stbi_failure_reason();
+    error = name + ": cannot decode image (" + (reason ? reason : "unknown format") + ")";
+    return false;
+  }
+  // Checked before decoding, so a header that lies about its size costs no allocation.
+  if (width <= 0 || height <= 0 || uint64_t(width) * uint64_t(height) > kMaxImagePixels) {
+    error = name + ": image is " + std::to_string(width) + "x" + std::to_string(height) +
+            ", larger than the supported 16384x16384";
+    return false;
+  }
+  stbi_uc* pixels = stbi_load_from_memory(data, length, &width, &height, &channels, 4);
+  if (!pixels) {
+    const char* reason = stbi_failure_reason();
+    error = name + ": cannot decode image (" + (reason ? reason : "corrupt data") + ")";
+    return false;
+  }
+  image.width = uint32_t(width);
+  image.height = uint32_t(height);
+  image.rgba.assign(pixels, pixels + size_t(width) * size_t(height) * 4);
+  stbi_image_free(pixels);
+  return true;
+}
+
+bool readImage(const std::string& path, Image& image, std::string& error) {
+  image = Image{};
+  std::vector<uint8_t> bytes;
+  if (!readFileBytes(path, bytes, error)) return false;
+  return decodeImage(bytes.data(), bytes.size(), path, image, error);
+}
+
+namespace {
+void appendBytes(void* context, void* data, int size) {
+  auto* out = static_cast<std::vector<uint8_t>*>(context);
+  const auto* bytes = static_cast<const uint8_t*>(data);
+  out->insert(out->end(), bytes, bytes + size);
+}
+}  // namespace
+
+bool encodePng(const uint8_t* pixels, uint32_t width, uint32_t height, int channels,
+               std::vector<uint8_t>& png, std::string& error) {
+  png.clear();
+  if (width == 0 || height == 0 || pixels == nullptr) {
+    error = "encodePng: empty image";
+    return false;
+  }
+  if (channels != 3 && channels != 4) {
+    error = "encodePng: " + std::to_string(channels) + " channels (expected 3 or 4)";
+    return false;
+  }
+  if (uint64_t(width) * height > kMaxImagePixels || uint64_t(width) * uint32_t(channels) > 0x7fffffff) {
+    error = "encodePng: image too large";
+    return false;
+  }
+  // stb_image_write keeps its settings in globals; these are its defaults, and this file never
+  // changes them, so the output depends on the pixels only.
+  const int ok = stbi_write_png_to_func(appendBytes, &png, int(width), int(height), channels, pixels,
+                                        int(width) * channels);
+  if (!ok) {
+    png.clear();
+    error = "encodePng: encoder failed";
+    return false;
+  }
+  return true;
+}
+
+bool writePng(const std::string& path, const uint8_t* pixels, uint32_t width, uint32_t height,
+              int channels, std::string& error) {
+  std::vector<uint8_t> png;
+  if (!encodePng(pixels, width, height, channels, png, error)) {
+    error = path + ": " + error;
+    return false;
+  }
+  return writeFileAtomic(path, png.data(), png.size(), error);
+}
+
+bool writePng(const std::string& path, const Image& image, std::string& error) {
+  if (image.rgba.size() != size_t(image.width) * image.height * 4) {
+    error = path + ": image buffer size does not match its width and height";
+    return false;
+  }
+  return writePng(path, image.rgba.data(), image.width, image.height, 4, error);
+}
+
+}  // namespace fas
