@@ -1,3 +1,3 @@
 fas_add_test(test_baker
-  SOURCES test_version.cpp test_cut.cpp
+  SOURCES test_version.cpp test_cut.cpp test_surfelize.cpp test_texture.cpp
   LIBS fas::baker)

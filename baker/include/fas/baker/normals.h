@@ -1,0 +1,38 @@
+#pragma once
+// Normal estimation for point sets (paper-notes 11): PCA over k nearest neighbors, then a
+// consistent orientation.
+//
+// PCA (Hoppe et al. 1992, "Surface reconstruction from unorganized points", Sec. 3.2): for point
+// i with neighbors N(i), the covariance C = sum_{j in N(i) + i} (p_j - m)(p_j - m)^T about their
+// mean m; the normal is the eigenvector of C's smallest eigenvalue (cyclic Jacobi on a 3x3 in
+// double precision: robust when two eigenvalues are close, e.g. on planes).
+//
+// Orientation (Hoppe et al. 1992, Sec. 3.3): the symmetric k-NN graph weighted by
+// 1 - |n_i . n_j|, its minimum spanning forest (Kruskal, edges ordered by (weight, edge id)),
+// and a breadth-first walk of each tree that flips n_j when n_i . n_j < 0. Per tree the seed is
+//  - every point whose normal is fixed (given by the input), when the tree has any; otherwise
+//  - the point farthest from the tree's centroid (ties: lowest index), oriented away from the
+//    centroid: the farthest point of a closed surface from any interior point has its outward
+//    normal pointing away from that point.
+// With a viewpoint (single-view scans) each free normal is instead flipped to face the viewpoint:
+// n . (viewpoint - p) >= 0. O(n k log(n k)) time, O(n k) 8-byte scratch.
+
+#include <cstddef>
+#include <cstdint>
+
+namespace fas {
+
+// PCA normals for the points with estimate[i] != 0 (estimate null: all). `neighbors` holds
+// `k` indices per point (knnAll layout). Unit normals; a point whose neighborhood spans no
+// plane direction (all coincident) gets (0, 0, 1) and is counted in the return value.
+uint64_t estimateNormals(float* normals, const float* positions, size_t count,
+                         const uint32_t* neighbors, uint32_t k, const uint8_t* estimate);
+
+// Flips the free normals (fixed[i] == 0; fixed null: all free) for a consistent orientation,
+// as described above. `viewpoint` null: propagation. Returns the number of spanning trees
+// (connected components of the k-NN graph), 0 with a viewpoint.
+uint64_t orientNormals(float* normals, const float* positions, size_t count,
+                       const uint32_t* neighbors, uint32_t k, const uint8_t* fixed,
+                       const float* viewpoint);
+
+}  // namespace fas

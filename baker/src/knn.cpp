@@ -1,0 +1,184 @@
+// Exact k-nearest-neighbor queries with a kd-tree (Bentley 1975; Friedman, Bentley and Finkel
+// 1977): median splits on the widest axis, a depth-first query visiting the near child first
+// and the far child only while the splitting plane is closer than the current k-th candidate.
+// Candidates are ordered by (squared distance, index), which makes the result unique and thus
+// independent of the tree shape and of the thread count (see knn.h).
+
+#include "fas/baker/knn.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <thread>
+
+namespace fas {
+namespace {
+
+struct Candidate {
+  float d2;
+  uint32_t index;
+};
+
+inline bool before(float d2a, uint32_t ia, float d2b, uint32_t ib) {
+  return d2a < d2b || (d2a == d2b && ia < ib);
+}
+
+// A sorted array of the best k so far. k is small (8..32): insertion beats a heap.
+struct Best {
+  Candidate* items;
+  uint32_t k;
+  uint32_t size = 0;
+
+  float bound() const { return size < k ? INFINITY : items[size - 1].d2; }
+
+  void offer(float d2, uint32_t index) {
+    if (size == k && !before(d2, index, items[k - 1].d2, items[k - 1].index)) return;
+    uint32_t pos = size < k ? size++ : k - 1;
+    while (pos > 0 && before(d2, index, items[pos - 1].d2, items[pos - 1].index)) {
+      items[pos] = items[pos - 1];
+      --pos;
+    }
+    items[pos] = {d2, index};
+  }
+};
+
+}  // namespace
+
+void KdTree::build(const float* positions, size_t count) {
+  assert(count < size_t(kNoPoint));
+  order_.resize(count);
+  for (size_t i = 0; i < count; ++i) order_[i] = uint32_t(i);
+  points_.assign(positions, positions + 3 * count);  // original order while building
+  nodes_.clear();
+  nodes_.reserve(count / (kLeafSize / 2) + 1);
+  if (count > 0) buildNode(0, uint32_t(count));
+  // Copy the points into leaf order for locality during queries.
+  std::vector<float> ordered(3 * count);
+  for (size_t i = 0; i < count; ++i)
+    for (int c = 0; c < 3; ++c) ordered[3 * i + c] = positions[3 * size_t(order_[i]) + c];
+  points_.swap(ordered);
+}
+
+uint32_t KdTree::buildNode(uint32_t begin, uint32_t end) {
+  const uint32_t id = uint32_t(nodes_.size());
+  nodes_.push_back({0.f, 3, begin, end, 0, 0});
+  if (end - begin <= kLeafSize) return id;
+  float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (uint32_t i = begin; i < end; ++i) {
+    const float* p = &points_[3 * size_t(order_[i])];
+    for (int c = 0; c < 3; ++c) {
+      lo[c] = std::min(lo[c], p[c]);
+      hi[c] = std::max(hi[c], p[c]);
+    }
+  }
+  uint32_t axis = 0;
+  for (uint32_t c = 1; c < 3; ++c)
+    if (hi[c] - lo[c] > hi[axis] - lo[axis]) axis = c;
+  if (!(hi[axis] > lo[axis])) return id;  // all points coincide: one (possibly large) leaf
+  const uint32_t mid = begin + (end - begin) / 2;
+  const float* pts = points_.data();
+  std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
+                   [pts, axis](uint32_t a, uint32_t b) {
+                     const float pa = pts[3 * size_t(a) + axis], pb = pts[3 * size_t(b) + axis];
+                     return pa < pb || (pa == pb && a < b);
+                   });
+  // Points in [begin, mid) have coordinate <= split and those in [mid, end) >= split; the query
+  // prunes with the plane distance, which is valid on both sides for either inequality.
+  const float split = pts[3 * size_t(order_[mid]) + axis];
+  const uint32_t left = buildNode(begin, mid);
+  const uint32_t right = buildNode(mid, end);
+  Node& node = nodes_[id];
+  node.split = split;
+  node.axis = axis;
+  node.left = left;
+  node.right = right;
+  return id;
+}
+
+uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float query[3], uint32_t k,
+                         uint32_t exclude) const {
+  if (k == 0 || nodes_.empty()) return 0;
+  constexpr uint32_t kStackDepth = 64;
+  // Candidates live in a small local buffer for the common k; larger k use a heap vector.
+  Candidate local[64];
+  std::vector<Candidate> heap_items;
+  Candidate* items = local;
+  if (k > 64) {
+    heap_items.resize(k);
+    items = heap_items.data();
+  }
+  Best best{items, k};
+  struct Pending {
+    uint32_t node;
+    float plane_d2;  // lower bound of the distance to this subtree
+  };
+  Pending stack[kStackDepth * 2];
+  uint32_t top = 0;
+  stack[top++] = {0, 0.f};
+  while (top > 0) {
+    const Pending item = stack[--top];
+    if (item.plane_d2 > best.bound()) continue;
+    const Node& node = nodes_[item.node];
+    if (node.axis == 3) {
+      for (uint32_t i = node.begin; i < node.end; ++i) {
+        const uint32_t index = order_[i];
+        if (index == exclude) continue;
+        const float* p = &points_[3 * size_t(i)];
+        const float dx = p[0] - query[0], dy = p[1] - query[1], dz = p[2] - query[2];
+        best.offer(dx * dx + dy * dy + dz * dz, index);
+      }
+      continue;
+    }
+    const float delta = query[node.axis] - node.split;
+    const uint32_t near_child = delta < 0.f ? node.left : node.right;
+    const uint32_t far_child = delta < 0.f ? node.right : node.left;
+    // Far child first on the stack so that the near child is visited first. The far child's
+    // bound is the larger of the parent's bound and the squared plane distance.
+    assert(top + 2 <= kStackDepth * 2);
+    stack[top++] = {far_child, std::max(item.plane_d2, delta * delta)};
+    stack[top++] = {near_child, item.plane_d2};
+  }
+  for (uint32_t i = 0; i < best.size; ++i) {
+    out_indices[i] = items[i].index;
+    if (out_dist2) out_dist2[i] = items[i].d2;
+  }
+  return best.size;
+}
+
+uint32_t knnAll(std::vector<uint32_t>& out_neighbors, std::vector<float>* out_dist2,
+                const KdTree& tree, uint32_t k, uint32_t threads) {
+  const size_t n = tree.size();
+  const uint32_t row = n == 0 ? 0 : uint32_t(std::min<size_t>(k, n - 1));
+  out_neighbors.assign(n * row, kNoPoint);
+  if (out_dist2) out_dist2->assign(n * row, 0.f);
+  if (row == 0) return 0;
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = uint32_t(std::min<size_t>(threads, (n + 4095) / 4096));
+  threads = std::max(1u, threads);
+  // Each worker takes a contiguous slice of the tree's leaf order (spatially coherent queries)
+  // and writes the rows of those points; rows are disjoint, so no synchronization is needed.
+  auto work = [&](size_t begin, size_t end) {
+    float query[3];
+    for (size_t pos = begin; pos < end; ++pos) {
+      const uint32_t i = tree.originalIndex(pos);
+      tree.pointAt(query, pos);
+      const uint32_t found = tree.nearest(&out_neighbors[size_t(i) * row],
+                                          out_dist2 ? &(*out_dist2)[size_t(i) * row] : nullptr,
+                                          query, row, i);
+      assert(found == row);
+      (void)found;
+    }
+  };
+  if (threads == 1) {
+    work(0, n);
+  } else {
+    std::vector<std::thread> pool;
+    pool.reserve(threads);
+    for (uint32_t t = 0; t < threads; ++t)
+      pool.emplace_back(work, n * t / threads, n * (t + 1) / threads);
+    for (std::thread& th : pool) th.join();
+  }
+  return row;
+}
+
+}  // namespace fas

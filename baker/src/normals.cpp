@@ -1,0 +1,264 @@
+// Point-set normals: PCA over k nearest neighbors and MST orientation propagation
+// (Hoppe, DeRose, Duchamp, McDonald, Stuetzle 1992, "Surface reconstruction from unorganized
+// points", Sections 3.2-3.3). Details and the seed rule are in normals.h.
+//
+// orientNormals, as pseudocode:
+//   edges  = {(i, nbr[i][j])}, key = (bits(1 - |n_i . n_j|), i * k + j), sorted   // Kruskal
+//   forest = edges joining different union-find sets
+//   for each tree: seeds = fixed points, or the farthest point from the tree centroid
+//                  oriented away from it; BFS from the seeds, n_child *= sign(n_parent . n_child)
+
+#include "fas/baker/normals.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "fas/baker/knn.h"
+
+namespace fas {
+namespace {
+
+// Eigenvector of the smallest eigenvalue of the symmetric 3x3 `a` (cyclic Jacobi rotations).
+// Returns false when `a` is zero (no direction at all).
+bool smallestEigenvector(double out[3], double a[3][3]) {
+  double v[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  const double scale = std::fabs(a[0][0]) + std::fabs(a[1][1]) + std::fabs(a[2][2]);
+  if (!(scale > 0.0)) return false;
+  for (int sweep = 0; sweep < 32; ++sweep) {
+    const double off = std::fabs(a[0][1]) + std::fabs(a[0][2]) + std::fabs(a[1][2]);
+    if (off <= 1e-15 * scale) break;
+    for (int p = 0; p < 2; ++p)
+      for (int q = p + 1; q < 3; ++q) {
+        if (a[p][q] == 0.0) continue;
+        // Rotation that zeroes a[p][q] (Numerical Recipes' stable form).
+        const double theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::fabs(theta) + std::sqrt(theta * theta + 1.0));
+        const double c = 1.0 / std::sqrt(t * t + 1.0), s = t * c;
+        for (int r = 0; r < 3; ++r) {  // a = a * J
+          const double arp = a[r][p], arq = a[r][q];
+          a[r][p] = c * arp - s * arq;
+          a[r][q] = s * arp + c * arq;
+        }
+        for (int r = 0; r < 3; ++r) {  // a = J^T * a
+          const double apr = a[p][r], aqr = a[q][r];
+          a[p][r] = c * apr - s * aqr;
+          a[q][r] = s * apr + c * aqr;
+        }
+        for (int r = 0; r < 3; ++r) {  // v = v * J
+          const double vrp = v[r][p], vrq = v[r][q];
+          v[r][p] = c * vrp - s * vrq;
+          v[r][q] = s * vrp + c * vrq;
+        }
+      }
+  }
+  int m = 0;
+  for (int i = 1; i < 3; ++i)
+    if (a[i][i] < a[m][m]) m = i;
+  const double len = std::sqrt(v[0][m] * v[0][m] + v[1][m] * v[1][m] + v[2][m] * v[2][m]);
+  for (int r = 0; r < 3; ++r) out[r] = v[r][m] / len;
+  return true;
+}
+
+uint32_t findRoot(std::vector<uint32_t>& parent, uint32_t x) {
+  while (parent[x] != x) {
+    parent[x] = parent[parent[x]];  // path halving
+    x = parent[x];
+  }
+  return x;
+}
+
+float dot3(const float* a, const float* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+void flip(float* n) {
+  n[0] = -n[0];
+  n[1] = -n[1];
+  n[2] = -n[2];
+}
+
+}  // namespace
+
+uint64_t estimateNormals(float* normals, const float* positions, size_t count,
+                         const uint32_t* neighbors, uint32_t k, const uint8_t* estimate) {
+  uint64_t degenerate = 0;
+  for (size_t i = 0; i < count; ++i) {
+    if (estimate && !estimate[i]) continue;
+    const uint32_t* nbr = neighbors + i * k;
+    // Mean and covariance relative to p_i (subtracting it first keeps precision far from the origin).
+    const float* pi = positions + 3 * i;
+    double mean[3] = {0, 0, 0};
+    double cov[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+    for (uint32_t j = 0; j < k; ++j) {
+      const float* pj = positions + 3 * size_t(nbr[j]);
+      const double d[3] = {double(pj[0]) - pi[0], double(pj[1]) - pi[1], double(pj[2]) - pi[2]};
+      for (int r = 0; r < 3; ++r) {
+        mean[r] += d[r];
+        for (int c = r; c < 3; ++c) cov[r][c] += d[r] * d[c];
+      }
+    }
+    const double m = double(k) + 1.0;  // the point itself contributes d = 0
+    for (int r = 0; r < 3; ++r) mean[r] /= m;
+    for (int r = 0; r < 3; ++r)
+      for (int c = r; c < 3; ++c) {
+        cov[r][c] = cov[r][c] / m - mean[r] * mean[c];
+        cov[c][r] = cov[r][c];
+      }
+    double n[3];
+    float* out = normals + 3 * i;
+    if (k < 2 || !smallestEigenvector(n, cov)) {
+      out[0] = 0.f;
+      out[1] = 0.f;
+      out[2] = 1.f;
+      ++degenerate;
+      continue;
+    }
+    for (int r = 0; r < 3; ++r) out[r] = float(n[r]);
+  }
+  return degenerate;
+}
+
+uint64_t orientNormals(float* normals, const float* positions, size_t count,
+                       const uint32_t* neighbors, uint32_t k, const uint8_t* fixed,
+                       const float* viewpoint) {
+  if (viewpoint) {
+    for (size_t i = 0; i < count; ++i) {
+      if (fixed && fixed[i]) continue;
+      float to_view[3];
+      for (int c = 0; c < 3; ++c) to_view[c] = viewpoint[c] - positions[3 * i + c];
+      if (dot3(normals + 3 * i, to_view) < 0.f) flip(normals + 3 * i);
+    }
+    return 0;
+  }
+  if (count == 0) return 0;
+  assert(count * size_t(k) < (size_t(1) << 32));
+  // Kruskal on 64-bit keys: high half the weight's float bits (non-negative floats order like
+  // their bit patterns), low half the directed edge id; unique keys make the sort deterministic.
+  std::vector<uint64_t> keys;
+  keys.reserve(count * k);
+  for (size_t i = 0; i < count; ++i)
+    for (uint32_t j = 0; j < k; ++j) {
+      const uint32_t other = neighbors[i * k + j];
+      if (other == kNoPoint || other == i) continue;
+      // Each undirected edge once: from its lower endpoint, or from the higher one when the lower
+      // does not list it (asymmetric k-NN).
+      if (other < i) {
+        const uint32_t* back = neighbors + size_t(other) * k;
+        if (std::find(back, back + k, uint32_t(i)) != back + k) continue;
+      }
+      float w = 1.f - std::fabs(dot3(normals + 3 * i, normals + 3 * size_t(other)));
+      w = std::max(w, 0.f);
+      uint32_t bits;
+      std::memcpy(&bits, &w, 4);
+      keys.push_back((uint64_t(bits) << 32) | uint64_t(i * k + j));
+    }
+  std::sort(keys.begin(), keys.end());
+
+  std::vector<uint32_t> parent(count);
+  for (size_t i = 0; i < count; ++i) parent[i] = uint32_t(i);
+  // Tree edges as an adjacency in CSR form, built after the forest is known.
+  std::vector<uint32_t> tree_a, tree_b;
+  tree_a.reserve(count);
+  tree_b.reserve(count);
+  for (uint64_t key : keys) {
+    const uint32_t e = uint32_t(key & 0xffffffffu);
+    const uint32_t a = e / k, b = neighbors[e];
+    const uint32_t ra = findRoot(parent, a), rb = findRoot(parent, b);
+    if (ra == rb) continue;
+    parent[std::max(ra, rb)] = std::min(ra, rb);  // deterministic union: lower root wins
+    tree_a.push_back(a);
+    tree_b.push_back(b);
+  }
+  std::vector<uint64_t>().swap(keys);
+
+  std::vector<uint32_t> offset(count + 1, 0), adjacency(2 * tree_a.size());
+  for (size_t e = 0; e < tree_a.size(); ++e) {
+    ++offset[tree_a[e] + 1];
+    ++offset[tree_b[e] + 1];
+  }
+  for (size_t i = 0; i < count; ++i) offset[i + 1] += offset[i];
+  {
+    std::vector<uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (size_t e = 0; e < tree_a.size(); ++e) {
+      adjacency[fill[tree_a[e]]++] = tree_b[e];
+      adjacency[fill[tree_b[e]]++] = tree_a[e];
+    }
+  }
+  std::vector<uint32_t>().swap(tree_a);
+  std::vector<uint32_t>().swap(tree_b);
+
+  // Components: dense ids in order of their lowest point index.
+  std::vector<uint32_t> component(count);
+  std::vector<uint32_t> root_to_component(count, kNoPoint);
+  uint32_t components = 0;
+  for (size_t i = 0; i < count; ++i) {
+    const uint32_t r = findRoot(parent, uint32_t(i));
+    if (root_to_component[r] == kNoPoint) root_to_component[r] = components++;
+    component[i] = root_to_component[r];
+  }
+  std::vector<uint32_t>().swap(root_to_component);
+  std::vector<uint32_t>().swap(parent);
+
+  // Per component: whether it has fixed normals, its centroid, and its farthest point.
+  std::vector<uint8_t> has_fixed(components, 0);
+  std::vector<double> centroid(3 * size_t(components), 0.0);
+  std::vector<uint32_t> members(components, 0);
+  for (size_t i = 0; i < count; ++i) {
+    const uint32_t c = component[i];
+    if (fixed && fixed[i]) has_fixed[c] = 1;
+    for (int d = 0; d < 3; ++d) centroid[3 * size_t(c) + d] += positions[3 * i + d];
+    ++members[c];
+  }
+  for (uint32_t c = 0; c < components; ++c)
+    for (int d = 0; d < 3; ++d) centroid[3 * size_t(c) + d] /= double(members[c]);
+  std::vector<uint32_t> farthest(components, kNoPoint);
+  std::vector<double> farthest_d2(components, -1.0);
+  for (size_t i = 0; i < count; ++i) {
+    const uint32_t c = component[i];
+    if (has_fixed[c]) continue;
+    double d2 = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      const double x = positions[3 * i + d] - centroid[3 * size_t(c) + d];
+      d2 += x * x;
+    }
+    if (d2 > farthest_d2[c]) {  // strict: the lowest index wins ties
+      farthest_d2[c] = d2;
+      farthest[c] = uint32_t(i);
+    }
+  }
+
+  // Breadth-first propagation from the seeds (all fixed points in index order, then the
+  // farthest point of each component without fixed normals).
+  std::vector<uint8_t> visited(count, 0);
+  std::vector<uint32_t> queue;
+  queue.reserve(count);
+  for (size_t i = 0; i < count; ++i)
+    if (fixed && fixed[i]) {
+      visited[i] = 1;
+      queue.push_back(uint32_t(i));
+    }
+  for (uint32_t c = 0; c < components; ++c) {
+    if (has_fixed[c]) continue;
+    const uint32_t s = farthest[c];
+    float away[3];
+    for (int d = 0; d < 3; ++d) away[d] = float(positions[3 * size_t(s) + d] - centroid[3 * size_t(c) + d]);
+    if (dot3(normals + 3 * size_t(s), away) < 0.f) flip(normals + 3 * size_t(s));
+    visited[s] = 1;
+    queue.push_back(s);
+  }
+  for (size_t head = 0; head < queue.size(); ++head) {
+    const uint32_t a = queue[head];
+    for (uint32_t e = offset[a]; e < offset[a + 1]; ++e) {
+      const uint32_t b = adjacency[e];
+      if (visited[b]) continue;
+      visited[b] = 1;
+      if (dot3(normals + 3 * size_t(a), normals + 3 * size_t(b)) < 0.f) flip(normals + 3 * size_t(b));
+      queue.push_back(b);
+    }
+  }
+  assert(queue.size() == count);
+  return components;
+}
+
+}  // namespace fas

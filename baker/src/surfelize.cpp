@@ -1,0 +1,339 @@
+// surfelize(): InputModel -> SurfelCloud. Implements the paper's mesh-to-surfel conversion
+// (Section 6: "subdividing each triangle into four sub-triangles and placing a surfel at the
+// center of each", paper-notes 12 for the radius/normal/color choices) and the point-set path
+// (paper-notes 11: estimate missing normals and radii). The formulas are in surfelize.h and
+// docs/surfelization.md.
+
+#include "fas/baker/surfelize.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "fas/baker/knn.h"
+#include "fas/baker/normals.h"
+#include "fas/baker/radii.h"
+#include "fas/baker/texture.h"
+
+namespace fas {
+namespace {
+
+// Progress every this many items: a few hundred reports for a million-surfel model.
+size_t progressStride(size_t n) { return std::max<size_t>(4096, n / 200); }
+
+// Color sources resolved once per material: which multiplications apply.
+struct MaterialView {
+  float factor[3] = {1.f, 1.f, 1.f};
+  const Image* texture = nullptr;  // valid image or null
+};
+
+struct ColorPlan {
+  std::vector<MaterialView> materials;  // at least one entry (index 0 is the "no material" default)
+  bool vertex_colors = false;
+  bool uvs = false;
+  bool any_texture = false;  // some material with a valid texture and the model has UVs
+  bool any_factor = false;   // some material with a non-white factor
+  bool has_color() const { return vertex_colors || any_texture || any_factor; }
+};
+
+ColorPlan planColors(const InputModel& model, SurfelizeReport& report) {
+  ColorPlan plan;
+  plan.vertex_colors = model.colors.size() == 3 * model.vertexCount() && !model.colors.empty();
+  plan.uvs = model.uvs.size() == 2 * model.vertexCount() && !model.uvs.empty();
+  if (!model.colors.empty() && !plan.vertex_colors)
+    report.notes.push_back("vertex colors ignored: count does not match the vertices");
+  if (!model.uvs.empty() && !plan.uvs)
+    report.notes.push_back("uvs ignored: count does not match the vertices");
+  plan.materials.resize(std::max<size_t>(1, model.materials.size()));
+  for (size_t m = 0; m < model.materials.size(); ++m) {
+    const Material& src = model.materials[m];
+    MaterialView& dst = plan.materials[m];
+    for (int c = 0; c < 3; ++c) dst.factor[c] = src.base_color_factor[c];
+    if (dst.factor[0] != 1.f || dst.factor[1] != 1.f || dst.factor[2] != 1.f) plan.any_factor = true;
+    if (src.base_color_image >= 0) {
+      const size_t image = size_t(src.base_color_image);
+      if (image >= model.images.size() || !textureIsValid(model.images[image])) {
+        report.notes.push_back("material " + std::to_string(m) +
+                               ": base color texture missing or invalid, ignored");
+      } else if (!plan.uvs) {
+        report.notes.push_back("material " + std::to_string(m) +
+                               ": base color texture ignored: the model has no uvs");
+      } else {
+        dst.texture = &model.images[image];
+        plan.any_texture = true;
+      }
+    }
+  }
+  if (plan.vertex_colors && plan.any_texture) report.color_source = "vertex+texture";
+  else if (plan.any_texture) report.color_source = "texture";
+  else if (plan.vertex_colors) report.color_source = "vertex";
+  else if (plan.any_factor) report.color_source = "material";
+  else report.color_source = "none";
+  return plan;
+}
+
+// Color at barycentric weights w over vertices v[0..count) with material `mat`.
+void shade(float out[3], const InputModel& model, const ColorPlan& plan, const MaterialView& mat,
+           const uint32_t* v, const float* w, int count) {
+  float rgb[3] = {1.f, 1.f, 1.f};
+  if (plan.vertex_colors) {
+    rgb[0] = rgb[1] = rgb[2] = 0.f;
+    for (int i = 0; i < count; ++i)
+      for (int c = 0; c < 3; ++c) rgb[c] += w[i] * model.colors[3 * size_t(v[i]) + c];
+  }
+  if (mat.texture) {
+    float u = 0.f, t = 0.f;
+    for (int i = 0; i < count; ++i) {
+      u += w[i] * model.uvs[2 * size_t(v[i])];
+      t += w[i] * model.uvs[2 * size_t(v[i]) + 1];
+    }
+    float tex[3];
+    sampleTexture(tex, *mat.texture, u, t);
+    for (int c = 0; c < 3; ++c) rgb[c] *= tex[c];
+  }
+  for (int c = 0; c < 3; ++c) out[c] = std::clamp(rgb[c] * mat.factor[c], 0.f, 1.f);
+}
+
+const MaterialView& materialOf(const InputModel& model, const ColorPlan& plan, size_t triangle) {
+  if (model.triangle_materials.empty()) return plan.materials[0];
+  const uint32_t m = model.triangle_materials[triangle];
+  assert(m < plan.materials.size());
+  return m < plan.materials.size() ? plan.materials[m] : plan.materials[0];
+}
+
+bool validNormal(const float* n) {
+  const float l2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+  return std::isfinite(l2) && l2 > 0.f;
+}
+
+void surfelizeMesh(SurfelCloud& out, SurfelizeReport& report, const InputModel& model,
+                   const ColorPlan& plan, const Context* context) {
+  const size_t triangles = model.triangleCount();
+  const bool vertex_normals = model.normals.size() == 3 * model.vertexCount();
+  const size_t stride = progressStride(triangles);
+  out.reserve(4 * triangles);
+  // Barycentric weights of the four sub-triangle centroids (order documented in surfelize.h).
+  static const float kWeights[4][3] = {{4.f / 6, 1.f / 6, 1.f / 6},
+                                       {1.f / 6, 4.f / 6, 1.f / 6},
+                                       {1.f / 6, 1.f / 6, 4.f / 6},
+                                       {1.f / 3, 1.f / 3, 1.f / 3}};
+  for (size_t t = 0; t < triangles; ++t) {
+    if (context && t % stride == 0) context->report("surfelize", float(t) / float(triangles));
+    const uint32_t* v = &model.triangles[3 * t];
+    assert(v[0] < model.vertexCount() && v[1] < model.vertexCount() && v[2] < model.vertexCount());
+    double p[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int c = 0; c < 3; ++c) p[i][c] = model.positions[3 * size_t(v[i]) + c];
+    // Face normal in double: the cross product of float inputs is then nearly exact, so
+    // "zero area" means truly collinear corners (or repeated indices), not float cancellation.
+    const double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+    double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                   e1[0] * e2[1] - e1[1] * e2[0]};
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(len > 0.0) || !std::isfinite(len)) {
+      ++report.degenerate_triangles_skipped;
+      continue;
+    }
+    for (double& x : n) x /= len;
+    if (vertex_normals) {
+      double sum[3] = {0, 0, 0};
+      for (int i = 0; i < 3; ++i) {
+        const float* vn = &model.normals[3 * size_t(v[i])];
+        if (!validNormal(vn)) continue;
+        const double l = std::sqrt(double(vn[0]) * vn[0] + double(vn[1]) * vn[1] + double(vn[2]) * vn[2]);
+        for (int c = 0; c < 3; ++c) sum[c] += vn[c] / l;
+      }
+      if (n[0] * sum[0] + n[1] * sum[1] + n[2] * sum[2] < 0.0) {
+        for (double& x : n) x = -x;
+        ++report.faces_flipped;
+      }
+    }
+    // r = 0.5 * max_i |g - v_i| (every sub-triangle is the triangle scaled by 1/2).
+    const double g[3] = {(p[0][0] + p[1][0] + p[2][0]) / 3.0, (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+                         (p[0][2] + p[1][2] + p[2][2]) / 3.0};
+    double r2 = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const double d[3] = {p[i][0] - g[0], p[i][1] - g[1], p[i][2] - g[2]};
+      r2 = std::max(r2, d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    }
+    // Round up so float rounding of the centroid and radius never opens a gap between disks.
+    const float radius = std::nextafter(float(0.5 * std::sqrt(r2)), std::numeric_limits<float>::infinity());
+    const MaterialView& mat = materialOf(model, plan, t);
+    for (int s = 0; s < 4; ++s) {
+      const float* w = kWeights[s];
+      for (int c = 0; c < 3; ++c)
+        out.positions.push_back(float(w[0] * p[0][c] + w[1] * p[1][c] + w[2] * p[2][c]));
+      for (int c = 0; c < 3; ++c) out.normals.push_back(float(n[c]));
+      out.radii.push_back(radius);
+      float rgb[3] = {kNeutralLinearGray, kNeutralLinearGray, kNeutralLinearGray};
+      if (plan.has_color()) shade(rgb, model, plan, mat, v, w, 3);
+      out.colors.insert(out.colors.end(), rgb, rgb + 3);
+    }
+  }
+  if (report.degenerate_triangles_skipped > 0)
+    report.notes.push_back(std::to_string(report.degenerate_triangles_skipped) +
+                           " zero-area triangles skipped");
+  if (report.faces_flipped > 0)
+    report.notes.push_back(std::to_string(report.faces_flipped) +
+                           " face normals flipped to agree with the vertex normals");
+}
+
+void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel& model,
+                     const ColorPlan& plan, const SurfelizeOptions& options,
+                     const Context* context) {
+  const size_t n = model.vertexCount();
+  out.resize(n);
+  std::copy(model.positions.begin(), model.positions.begin() + 3 * n, out.positions.begin());
+
+  // Which attributes must be estimated.
+  const bool given_normals = model.normals.size() == 3 * n && n > 0;
+  const bool given_radii = model.radii.size() == n && n > 0;
+  if (!model.normals.empty() && !given_normals)
+    report.notes.push_back("normals ignored: count does not match the points");
+  if (!model.radii.empty() && !given_radii)
+    report.notes.push_back("radii ignored: count does not match the points");
+  std::vector<uint8_t> estimate_normal(n, 1), estimate_radius(n, 1);
+  uint64_t normals_to_estimate = n, radii_to_estimate = n;
+  if (given_normals) {
+    normals_to_estimate = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const float* src = &model.normals[3 * i];
+      if (validNormal(src)) {
+        const double l = std::sqrt(double(src[0]) * src[0] + double(src[1]) * src[1] + double(src[2]) * src[2]);
+        for (int c = 0; c < 3; ++c) out.normals[3 * i + c] = float(src[c] / l);
+        estimate_normal[i] = 0;
+      } else {
+        ++normals_to_estimate;
+      }
+    }
+    report.normals_reestimated = normals_to_estimate;
+  }
+  if (given_radii) {
+    radii_to_estimate = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const float r = model.radii[i];
+      if (std::isfinite(r) && r > 0.f) {
+        out.radii[i] = r;
+        estimate_radius[i] = 0;
+      } else {
+        ++radii_to_estimate;
+      }
+    }
+    report.radii_reestimated = radii_to_estimate;
+  }
+
+  if (normals_to_estimate > 0 || radii_to_estimate > 0) {
+    if (context) context->report("surfelize", 0.05f);
+    const uint32_t k = std::max(normals_to_estimate > 0 ? options.normal_neighbors : 0u,
+                                radii_to_estimate > 0 ? options.radius_neighbors : 0u);
+    std::vector<uint32_t> neighbors;
+    std::vector<float> dist2;
+    uint32_t row = 0;
+    {
+      KdTree tree;
+      tree.build(out.positions.data(), n);
+      if (context) context->report("surfelize", 0.15f);
+      row = knnAll(neighbors, radii_to_estimate > 0 ? &dist2 : nullptr, tree, k, options.threads);
+    }
+    if (context) context->report("surfelize", 0.5f);
+    if (normals_to_estimate > 0) {
+      report.normals_estimated = true;
+      report.normals_degenerate = estimateNormals(out.normals.data(), out.positions.data(), n,
+                                                  neighbors.data(), row, estimate_normal.data());
+      if (context) context->report("surfelize", 0.65f);
+      const bool all_free = normals_to_estimate == n;
+      report.orientation_components = orientNormals(
+          out.normals.data(), out.positions.data(), n, neighbors.data(), row,
+          all_free ? nullptr : estimate_normal.data(), options.has_viewpoint ? options.viewpoint : nullptr);
+      std::string note = given_normals ? std::to_string(normals_to_estimate) +
+                                             " zero or invalid normals re-estimated"
+                                       : std::string("normals estimated");
+      note += " (PCA, k = " + std::to_string(row) + ", oriented ";
+      if (options.has_viewpoint) note += "towards the viewpoint)";
+      else if (!all_free) note += "from the given neighbors' normals)";
+      else note += "outward, " + std::to_string(report.orientation_components) + " components)";
+      report.notes.push_back(note);
+      if (report.normals_degenerate > 0)
+        report.notes.push_back(std::to_string(report.normals_degenerate) +
+                               " normals without a plane among their neighbors (coincident points) set to +z");
+    }
+    if (context) context->report("surfelize", 0.85f);
+    if (radii_to_estimate > 0) {
+      report.radii_estimated = true;
+      const uint32_t rk = std::min(options.radius_neighbors, row);
+      const uint64_t fallback = estimateRadii(out.radii.data(), dist2.data(), n, row, rk,
+                                              options.radius_scale, estimate_radius.data());
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s (%.3g x distance to neighbor %u)",
+                    given_radii ? (std::to_string(radii_to_estimate) + " invalid radii re-estimated").c_str()
+                                : "radii estimated from spacing",
+                    double(options.radius_scale), rk);
+      report.notes.push_back(buf);
+      if (fallback > 0)
+        report.notes.push_back(std::to_string(fallback) + " radii of duplicate points set to the mean radius");
+    }
+  }
+
+  for (size_t i = 0; i < n; ++i) {
+    float rgb[3] = {kNeutralLinearGray, kNeutralLinearGray, kNeutralLinearGray};
+    const uint32_t v = uint32_t(i);
+    const float w = 1.f;
+    if (plan.has_color()) shade(rgb, model, plan, plan.materials[0], &v, &w, 1);
+    for (int c = 0; c < 3; ++c) out.colors[3 * i + c] = rgb[c];
+  }
+}
+
+}  // namespace
+
+void surfelize(SurfelCloud& out, SurfelizeReport& report, const InputModel& model,
+               const SurfelizeOptions& options, const Context* context) {
+  assert(model.positions.size() % 3 == 0 && model.triangles.size() % 3 == 0);
+  assert(options.normal_neighbors >= 3 && options.radius_neighbors >= 1 && options.radius_scale > 0.f);
+  assert(std::all_of(model.positions.begin(), model.positions.end(),
+                     [](float x) { return std::isfinite(x); }));
+  out = SurfelCloud();
+  report = SurfelizeReport();
+  report.input_vertices = model.vertexCount();
+  report.input_triangles = model.triangleCount();
+  const ColorPlan plan = planColors(model, report);
+  report.from_mesh = model.isMesh() && !options.ignore_triangles;
+  if (report.from_mesh) {
+    surfelizeMesh(out, report, model, plan, context);
+  } else {
+    if (model.isMesh()) report.notes.push_back("triangles ignored: surfelized as a point set");
+    surfelizePoints(out, report, model, plan, options, context);
+  }
+  out.has_color = plan.has_color();
+  report.geometry_only = !out.has_color;
+  if (report.geometry_only) report.notes.push_back("no color in the input: neutral gray, geometry only");
+  report.surfels = out.size();
+
+  if (out.size() > 0) {
+    float lo[3], hi[3];
+    for (int c = 0; c < 3; ++c) lo[c] = hi[c] = out.positions[size_t(c)];
+    double sum = 0.0;
+    float rmin = out.radii[0], rmax = out.radii[0];
+    for (size_t i = 0; i < out.size(); ++i) {
+      for (int c = 0; c < 3; ++c) {
+        lo[c] = std::min(lo[c], out.positions[3 * i + c]);
+        hi[c] = std::max(hi[c], out.positions[3 * i + c]);
+      }
+      rmin = std::min(rmin, out.radii[i]);
+      rmax = std::max(rmax, out.radii[i]);
+      sum += out.radii[i];
+    }
+    for (int c = 0; c < 3; ++c) {
+      report.bbox_min[c] = lo[c];
+      report.bbox_max[c] = hi[c];
+    }
+    report.radius_min = rmin;
+    report.radius_max = rmax;
+    report.radius_mean = float(sum / double(out.size()));
+  }
+  if (context) context->report("surfelize", 1.f);
+}
+
+}  // namespace fas

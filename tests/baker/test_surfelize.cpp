@@ -1,0 +1,229 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "common/data.h"
+#include "common/synthetic.h"
+#include "fas/baker/surfelize.h"
+#include "fas/data/color.h"
+
+namespace {
+
+using fas::test::Rng;
+
+// Random triangles of every shape (acute, obtuse, slivers) in a unit box, each with its own
+// three vertices, plus per-vertex colors.
+fas::InputModel makeTriangleSoup(int triangles, uint64_t seed) {
+  fas::InputModel m;
+  Rng rng(seed);
+  for (int t = 0; t < triangles; ++t) {
+    for (int v = 0; v < 3; ++v) {
+      for (int c = 0; c < 3; ++c) m.positions.push_back(rng.uniform(-1.f, 1.f));
+      for (int c = 0; c < 3; ++c) m.colors.push_back(rng.uniform());
+      m.triangles.push_back(uint32_t(3 * t + v));
+    }
+  }
+  return m;
+}
+
+// A regular tetrahedron, wound counter-clockwise seen from outside.
+fas::InputModel makeTetrahedron() {
+  fas::InputModel m;
+  m.positions = {1, 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1};
+  m.triangles = {0, 1, 3, 0, 2, 1, 0, 3, 2, 1, 2, 3};
+  return m;
+}
+
+double dot(const float* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+}  // namespace
+
+TEST_CASE("surfelize") {
+  fas::SurfelCloud cloud;
+  fas::SurfelizeReport report;
+  const fas::SurfelizeOptions options;
+
+  SECTION("a mesh gives four surfels per triangle") {
+    const fas::InputModel m = makeTriangleSoup(50, 1);
+    fas::surfelize(cloud, report, m, options);
+    REQUIRE(cloud.size() == 200);
+    REQUIRE(cloud.positions.size() == 600);
+    REQUIRE(cloud.normals.size() == 600);
+    REQUIRE(cloud.colors.size() == 600);
+    REQUIRE(report.surfels == 200);
+    REQUIRE(report.from_mesh);
+    REQUIRE(report.input_triangles == 50);
+    REQUIRE(report.degenerate_triangles_skipped == 0);
+    REQUIRE_FALSE(report.normals_estimated);
+    REQUIRE_FALSE(report.radii_estimated);
+  }
+
+  SECTION("the disks of a triangle's four surfels cover the triangle") {
+    const fas::InputModel m = makeTriangleSoup(300, 2);
+    fas::surfelize(cloud, report, m, options);
+    REQUIRE(cloud.size() == 1200);
+    Rng rng(77);
+    size_t uncovered = 0, samples = 0;
+    for (size_t t = 0; t < 300; ++t) {
+      const float* a = &m.positions[9 * t];
+      const float* b = a + 3;
+      const float* c = a + 6;
+      for (int s = 0; s < 200; ++s) {
+        // Uniform on the triangle; every tenth sample on an edge or corner, the hardest places.
+        double u = rng.uniform(), v = rng.uniform();
+        if (u + v > 1.0) {
+          u = 1.0 - u;
+          v = 1.0 - v;
+        }
+        if (s % 10 == 0) v = 0.0;
+        if (s % 50 == 0) u = 1.0;
+        double q[3];
+        for (int k = 0; k < 3; ++k) q[k] = a[k] + u * (b[k] - a[k]) + v * (c[k] - a[k]);
+        bool covered = false;
+        for (size_t i = 4 * t; i < 4 * t + 4 && !covered; ++i) {
+          const double d[3] = {q[0] - cloud.positions[3 * i], q[1] - cloud.positions[3 * i + 1],
+                               q[2] - cloud.positions[3 * i + 2]};
+          const double h = dot(&cloud.normals[3 * i], d);
+          const double in_plane2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - h * h;
+          const double r = cloud.radii[i];
+          covered = std::fabs(h) <= 1e-5 && in_plane2 <= r * r * (1.0 + 1e-6);
+        }
+        ++samples;
+        if (!covered) ++uncovered;
+      }
+    }
+    REQUIRE(samples == 60000);
+    REQUIRE(uncovered == 0);
+  }
+
+  SECTION("the mesh surfel radius is half the largest centroid-to-corner distance") {
+    fas::InputModel m;
+    m.positions = {0, 0, 0, 4, 0, 0, 0, 2, 0};
+    m.triangles = {0, 1, 2};
+    fas::surfelize(cloud, report, m, options);
+    // Centroid (4/3, 2/3); the farthest corner is (4, 0): |(8/3, -2/3)| = sqrt(68) / 3.
+    const double expected = 0.5 * std::sqrt(68.0) / 3.0;
+    for (size_t i = 0; i < 4; ++i) REQUIRE(cloud.radii[i] == Approx(expected).epsilon(1e-6));
+    // Sub-triangle centroids: (4a + b + c) / 6 etc. and the triangle's centroid.
+    REQUIRE(cloud.positions[0] == Approx(4.0 / 6.0));
+    REQUIRE(cloud.positions[1] == Approx(2.0 / 6.0));
+    REQUIRE(cloud.positions[3] == Approx(16.0 / 6.0));
+    REQUIRE(cloud.positions[4] == Approx(2.0 / 6.0));
+    REQUIRE(cloud.positions[6] == Approx(4.0 / 6.0));
+    REQUIRE(cloud.positions[7] == Approx(8.0 / 6.0));
+    REQUIRE(cloud.positions[9] == Approx(4.0 / 3.0));
+    REQUIRE(cloud.positions[10] == Approx(2.0 / 3.0));
+  }
+
+  SECTION("mesh surfel normals are the face normals from the winding") {
+    const fas::InputModel m = makeTriangleSoup(100, 3);
+    fas::surfelize(cloud, report, m, options);
+    for (size_t t = 0; t < 100; ++t) {
+      const float* a = &m.positions[9 * t];
+      const double e1[3] = {double(a[3]) - a[0], double(a[4]) - a[1], double(a[5]) - a[2]};
+      const double e2[3] = {double(a[6]) - a[0], double(a[7]) - a[1], double(a[8]) - a[2]};
+      double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                     e1[0] * e2[1] - e1[1] * e2[0]};
+      const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      for (size_t i = 4 * t; i < 4 * t + 4; ++i)
+        for (int c = 0; c < 3; ++c) REQUIRE(cloud.normals[3 * i + c] == Approx(n[c] / len).margin(1e-6));
+    }
+  }
+
+  SECTION("a closed mesh's face normals point outward") {
+    fas::surfelize(cloud, report, makeTetrahedron(), options);
+    REQUIRE(cloud.size() == 16);
+    for (size_t i = 0; i < 16; ++i) {
+      const double p[3] = {cloud.positions[3 * i], cloud.positions[3 * i + 1], cloud.positions[3 * i + 2]};
+      REQUIRE(dot(&cloud.normals[3 * i], p) > 0.0);
+    }
+  }
+
+  SECTION("a face whose winding disagrees with its vertex normals is flipped") {
+    fas::InputModel m;
+    m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 1, 0, 1, 1};
+    m.triangles = {0, 1, 2, 3, 5, 4};  // first: +z winding; second: -z winding
+    m.normals = {0, 0, 1, 0, 0, 2, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 0};  // unnormalized, one zero
+    fas::surfelize(cloud, report, m, options);
+    REQUIRE(cloud.size() == 8);
+    for (size_t i = 0; i < 8; ++i) REQUIRE(cloud.normals[3 * i + 2] == Approx(1.0));
+    REQUIRE(report.faces_flipped == 1);
+  }
+
+  SECTION("vertex colors are interpolated at the sub-triangle centroids") {
+    fas::InputModel m;
+    m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    m.triangles = {0, 1, 2};
+    m.colors = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    fas::surfelize(cloud, report, m, options);
+    REQUIRE(cloud.has_color);
+    REQUIRE(report.color_source == "vertex");
+    REQUIRE_FALSE(report.geometry_only);
+    const float expected[4][3] = {{4.f / 6, 1.f / 6, 1.f / 6},
+                                  {1.f / 6, 4.f / 6, 1.f / 6},
+                                  {1.f / 6, 1.f / 6, 4.f / 6},
+                                  {1.f / 3, 1.f / 3, 1.f / 3}};
+    for (size_t i = 0; i < 4; ++i)
+      for (int c = 0; c < 3; ++c) REQUIRE(cloud.colors[3 * i + c] == Approx(expected[i][c]).margin(1e-6));
+  }
+
+  SECTION("the base color factor multiplies vertex colors") {
+    fas::InputModel m;
+    m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    m.triangles = {0, 1, 2};
+    m.colors = {0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f};
+    m.materials.resize(1);
+    m.materials[0].base_color_factor[0] = 0.5f;
+    m.materials[0].base_color_factor[2] = 0.f;
+    fas::surfelize(cloud, report, m, options);
+    REQUIRE(cloud.colors[0] == Approx(0.25f));
+    REQUIRE(cloud.colors[1] == Approx(0.5f));
+    REQUIRE(cloud.colors[2] == Approx(0.f));
+  }
+
+  SECTION("zero-area triangles are skipped and counted") {
+    fas::InputModel m;
+    m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 2, 0, 0};
+    m.triangles = {0, 1, 2, 0, 0, 1, 0, 1, 3, 2, 2, 2};  // good, repeated index, collinear, point
+    fas::surfelize(cloud, report, m, options);
+    REQUIRE(cloud.size() == 4);
+    REQUIRE(report.degenerate_triangles_skipped == 3);
+    REQUIRE(report.surfels == 4);
+  }
+
+  SECTION("geometry-only input gets neutral gray and has_color false") {
+    fas::surfelize(cloud, report, makeTetrahedron(), options);
+    REQUIRE_FALSE(cloud.has_color);
+    REQUIRE(report.geometry_only);
+    REQUIRE(report.color_source == "none");
+    for (float c : cloud.colors) REQUIRE(c == fas::kNeutralLinearGray);
+  }
+
+  SECTION("the report gives the bounding box and radius statistics") {
+    fas::surfelize(cloud, report, makeTetrahedron(), options);
+    for (int c = 0; c < 3; ++c) {
+      REQUIRE(report.bbox_min[c] >= -1.f);
+      REQUIRE(report.bbox_max[c] <= 1.f);
+      REQUIRE(report.bbox_max[c] > report.bbox_min[c]);
+    }
+    REQUIRE(report.radius_min > 0.f);
+    REQUIRE(report.radius_min <= report.radius_mean);
+    REQUIRE(report.radius_mean <= report.radius_max);
+  }
+
+  SECTION("progress is reported from 0 to 1") {
+    fas::Context context;
+    float last = -1.f;
+    int calls = 0;
+    bool monotonic = true;
+    context.progress = [&](const char*, float f) {
+      monotonic = monotonic && f >= last;
+      last = f;
+      ++calls;
+    };
+    fas::surfelize(cloud, report, makeTriangleSoup(20, 4), options, &context);
+    REQUIRE(calls >= 2);
+    REQUIRE(monotonic);
+    REQUIRE(last == 1.f);
+  }
+}
