@@ -1,3 +1,5 @@
 fas_add_test(test_formats
   SOURCES test_io.cpp
   LIBS fas::formats)
+target_sources(test_formats PRIVATE test_exr.cpp)
+target_link_libraries(test_formats PRIVATE PkgConfig::STB)
