@@ -3,6 +3,8 @@ add_library(fas_runtime STATIC)
 add_library(fas::runtime ALIAS fas_runtime)
 target_sources(fas_runtime PRIVATE
   src/hierarchy.cpp
+  src/select.cpp
+  src/c_api.cpp
 )
 target_include_directories(fas_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

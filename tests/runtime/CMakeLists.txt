@@ -1,3 +1,3 @@
 fas_add_test(test_runtime
-  SOURCES test_hierarchy.cpp
+  SOURCES test_hierarchy.cpp test_select.cpp
   LIBS fas::runtime)

@@ -27,7 +27,12 @@ enum class Status : uint32_t {
   NotMonotone,       // a child's error exceeds its parent's
   NonFinite,         // NaN or Inf in error or bounds, or a negative error or radius
   BufferTooSmall,    // caller-provided output or scratch memory is too small
+  Truncated,         // a count needs more elements than the array provided holds
+  BadParams,         // view parameters are not finite or out of range (selection only)
 };
+
+// Nodes are limited to 2^31 so the selection can keep a flag in the top bit of an index.
+inline constexpr uint32_t kMaxNodes = 0x80000000u;
 
 const char* statusString(Status status);
 
@@ -48,11 +53,33 @@ struct HierarchyView {
   const uint32_t* level_size = nullptr;   // level_count: surfel count of each level
 };
 
+// Element counts of the arrays behind a HierarchyView, as the file or blob provided them (for
+// a glTF accessor: its count times its components). Passing them to validateHierarchy turns a
+// truncated or lying file (counts larger than the arrays) into Status::Truncated instead of
+// an out-of-bounds read.
+struct HierarchyArraySizes {
+  size_t parent = 0;       // elements of view.parent
+  size_t first_child = 0;  // elements of view.first_child
+  size_t child_count = 0;  // elements of view.child_count
+  size_t step = 0;         // elements of view.step
+  size_t error = 0;        // elements of view.error
+  size_t bounds = 0;       // floats of view.bounds (4 per node)
+  size_t level_error = 0;  // elements of view.level_error
+  size_t level_size = 0;   // elements of view.level_size
+};
+
+// The sizes a well-formed view needs (what a writer must provide).
+HierarchyArraySizes requiredArraySizes(const HierarchyView& view);
+
 // Checks every count, index and link before use: after Status::Ok, any traversal of the view
 // from the roots visits each node exactly once and stays in bounds. O(node_count) time; uses
 // `scratch` (at least validateScratchBound(node_count) bytes) and allocates nothing.
+// The first overload trusts that each array holds the count the view claims; the second checks
+// it against `sizes` first (use it for anything read from a file).
 size_t validateScratchBound(uint32_t node_count);
 Status validateHierarchy(const HierarchyView& view, void* scratch, size_t scratch_bytes);
+Status validateHierarchy(const HierarchyView& view, const HierarchyArraySizes& sizes,
+                         void* scratch, size_t scratch_bytes);
 
 }  // namespace rt
 }  // namespace fas

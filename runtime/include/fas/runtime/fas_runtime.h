@@ -1,0 +1,123 @@
+/* fas runtime, C API: the same selection as fas/runtime/select.h and hierarchy.h, for engines
+ * written in C or binding from other languages. Pure C99 header; every function is a thin
+ * wrapper over the C++ one of the same name, with the same rules (see select.h for the
+ * selection rule, the budget, and the morph formula). Nothing allocates: outputs and scratch
+ * are caller memory sized by the *_bound functions. A null pointer argument gives
+ * FAS_BAD_PARAMS (or FAS_BUFFER_TOO_SMALL for a missing buffer), never a crash. */
+#ifndef FAS_RUNTIME_H
+#define FAS_RUNTIME_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define FAS_HIERARCHY_VERSION 1u
+#define FAS_NO_NODE 0xffffffffu
+
+typedef enum fas_status {
+  FAS_OK = 0,
+  FAS_WRONG_VERSION,
+  FAS_MISSING_ARRAY,
+  FAS_BAD_COUNTS,
+  FAS_INDEX_OUT_OF_RANGE,
+  FAS_BAD_TOPOLOGY,
+  FAS_NOT_MONOTONE,
+  FAS_NON_FINITE,
+  FAS_BUFFER_TOO_SMALL,
+  FAS_TRUNCATED,
+  FAS_BAD_PARAMS
+} fas_status;
+
+/* Mirrors fas::rt::HierarchyView (fields and meanings identical). */
+typedef struct fas_hierarchy_view {
+  uint32_t version;
+  uint32_t node_count;
+  uint32_t leaf_count;
+  uint32_t root_count;
+  const uint32_t* parent;
+  const uint32_t* first_child;
+  const uint32_t* child_count;
+  const uint32_t* step;
+  const float* error;
+  const float* bounds;
+  uint32_t level_count;
+  const float* level_error;
+  const uint32_t* level_size;
+} fas_hierarchy_view;
+
+/* Element counts of the arrays behind a view (mirrors fas::rt::HierarchyArraySizes). */
+typedef struct fas_hierarchy_array_sizes {
+  size_t parent, first_child, child_count, step, error, bounds, level_error, level_size;
+} fas_hierarchy_array_sizes;
+
+/* Mirrors fas::rt::ViewParams; fill with fas_view_params_init first. */
+typedef struct fas_view_params {
+  float camera_position[3];
+  float projection_scale; /* pixels per unit at distance 1; 0 = from fov_y and viewport_height */
+  float fov_y;            /* radians */
+  float viewport_height;  /* pixels */
+  float pixel_error;      /* threshold, pixels */
+  const float* frustum_planes; /* optional, 24 floats (a, b, c, d) x 6, inside: ax+by+cz+d >= 0 */
+  uint32_t surfel_budget; /* 0 = none */
+} fas_view_params;
+
+/* Mirrors fas::rt::CutOutput. */
+typedef struct fas_cut_output {
+  uint32_t* nodes;   /* required */
+  uint32_t* parents; /* optional */
+  float* morph;      /* optional */
+  uint32_t capacity;
+  uint32_t count;
+  float threshold;
+  int budget_limited;
+  int budget_exceeded;
+  uint32_t visited;
+} fas_cut_output;
+
+typedef struct fas_cut_state {
+  uint32_t* front;
+  uint32_t* spare;
+  uint32_t capacity;
+  uint32_t count;
+} fas_cut_state;
+
+typedef struct fas_level_selector {
+  uint32_t level;   /* FAS_NO_NODE before the first call */
+  float hysteresis; /* e.g. 0.1 */
+} fas_level_selector;
+
+const char* fas_status_string(fas_status status);
+void fas_view_params_init(fas_view_params* params);
+void fas_level_selector_init(fas_level_selector* selector);
+float fas_projection_scale(float fov_y_radians, float viewport_height_pixels);
+
+size_t fas_validate_scratch_bound(uint32_t node_count);
+fas_status fas_validate(const fas_hierarchy_view* view, void* scratch, size_t scratch_bytes);
+fas_status fas_validate_sized(const fas_hierarchy_view* view, const fas_hierarchy_array_sizes* sizes,
+                              void* scratch, size_t scratch_bytes);
+
+uint32_t fas_select_cut_bound(const fas_hierarchy_view* view);
+size_t fas_select_scratch_bound(const fas_hierarchy_view* view);
+fas_status fas_select_cut(fas_cut_output* out, const fas_hierarchy_view* view,
+                          const fas_view_params* params, void* scratch, size_t scratch_bytes);
+
+size_t fas_cut_state_bytes(const fas_hierarchy_view* view);
+fas_status fas_init_cut_state(fas_cut_state* state, void* memory, size_t bytes,
+                              const fas_hierarchy_view* view);
+fas_status fas_select_cut_coherent(fas_cut_output* out, fas_cut_state* state,
+                                   const fas_hierarchy_view* view, const fas_view_params* params,
+                                   void* scratch, size_t scratch_bytes);
+
+void fas_model_bounding_sphere(float sphere[4], const fas_hierarchy_view* view);
+fas_status fas_select_level(uint32_t* level, fas_level_selector* selector,
+                            const fas_hierarchy_view* view, const fas_view_params* params,
+                            const float model_sphere[4]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* FAS_RUNTIME_H */

@@ -1,0 +1,138 @@
+#pragma once
+// fas runtime: per-view selection of surfels from a validated HierarchyView. C++17, std only,
+// no allocation: every output and scratch buffer belongs to the caller and is sized by the
+// ...Bound() functions below. Nothing here allocates, so there is no allocator hook.
+//
+// Projected error (3D Tiles' screen-space error) of node n for a camera at `eye`:
+//
+//   d(n)    = max(|center(n) - eye| - radius(n), kMinDistance)    distance to n's bounding sphere
+//   proj(n) = error(n) * s / d(n)                                  pixels
+//   s       = viewport_height / (2 tan(fov_y / 2))                 projection scale
+//
+// A camera inside a node's sphere gets d = kMinDistance, so any node with error > 0 refines.
+//
+// Selection rule (continuous cut). Node n "needs refinement" when it has children and
+// proj(n) > threshold; it is "culled" when frustum planes are given and its bounding sphere
+// lies entirely outside one of them. The cut is the set of nodes that are not culled, do not
+// need refinement, and whose ancestors all need refinement (and are not culled). Leaves never
+// need refinement. So the cut is a partition of the visible leaves: every leaf whose ancestors
+// are all in the frustum is represented by exactly one selected node (its own or an
+// ancestor), and a culled subtree contributes nothing. With nested bounds (each child's sphere
+// inside its parent's, as the baker writes them) and monotone errors, proj never grows towards
+// the leaves, so the rule is the same as "proj(n) <= threshold < proj(parent(n))".
+//
+// Surfel budget. When the cut would hold more than `surfel_budget` nodes, nodes are refined
+// coarsest-first (largest proj first, ties by node index) from the roots, stopping before the
+// first refinement that would exceed the budget (Potree's rule). This is the cut of a raised
+// threshold: CutOutput::threshold reports it (the proj of the node left unrefined). The
+// budget is only exceeded when the visible roots alone exceed it (CutOutput::budget_exceeded).
+//
+// Morph factors (pop-free transitions). For each selected node n with parent p the renderer
+// draws lerp(surfel(p), surfel(n), t) with
+//
+//   t = clamp((proj(p) - threshold) / (proj(p) - proj(n)), 0, 1)      (t = 1 if proj(p) <= proj(n))
+//
+// t is 0 at the moment n appears (proj(p) just crossed the threshold, so n is drawn exactly as
+// its parent was), grows continuously as the camera approaches, and is 1 when n itself is
+// about to split (proj(n) reaches the threshold), where its children appear at t = 0 drawn
+// as n. Roots have parent kNoNode and t = 1. t depends continuously on the camera position.
+//
+// Costs (measured in bench/bench_runtime.cpp, numbers in docs/runtime.md): the from-roots cut
+// evaluates each visited node once with a few multiply-adds and no sqrt or division (the test
+// is |center - eye|^2 < (error * s / threshold + radius)^2); nodes are visited level by level
+// in increasing index order, so memory is read forwards. Morph output costs one sqrt and one
+// division per selected node and its parent.
+
+#include <cstddef>
+#include <cstdint>
+
+#include "fas/runtime/hierarchy.h"
+
+namespace fas {
+namespace rt {
+
+// Smallest distance used in proj(n), model units.
+inline constexpr float kMinDistance = 1e-6f;
+
+// viewport_height / (2 tan(fov_y / 2)): pixels covered by one model unit at distance 1.
+float projectionScale(float fov_y_radians, float viewport_height_pixels);
+
+struct ViewParams {
+  float camera_position[3] = {0.f, 0.f, 0.f};  // model units, the asset's frame
+  // Pixels per model unit at distance 1. If 0, computed from fov_y and viewport_height.
+  float projection_scale = 0.f;
+  float fov_y = 0.f;             // radians, vertical field of view (used when projection_scale == 0)
+  float viewport_height = 0.f;   // pixels (used when projection_scale == 0)
+  float pixel_error = 1.f;       // threshold in pixels, >= 0; 1 is a safe default
+  // Optional: 6 planes (a, b, c, d), 24 floats; a point p is inside when
+  // a*px + b*py + c*pz + d >= 0. Need not be normalized. nullptr = no culling.
+  const float* frustum_planes = nullptr;
+  uint32_t surfel_budget = 0;    // most nodes to select; 0 = no budget
+};
+
+// Worst-case selection size: the leaf count (selected nodes are disjoint subtrees).
+uint32_t selectCutBound(const HierarchyView& view);
+// Bytes of scratch memory selectCut and selectCutCoherent need.
+size_t selectScratchBound(const HierarchyView& view);
+
+struct CutOutput {
+  // Caller memory, `capacity` entries each (selectCutBound(view) is always enough).
+  uint32_t* nodes = nullptr;    // required: selected node indices (into the asset's node pool)
+  uint32_t* parents = nullptr;  // optional: parent of nodes[i], kNoNode for roots
+  float* morph = nullptr;       // optional: morph factor t of nodes[i] in [0, 1]
+  uint32_t capacity = 0;
+
+  // Results.
+  uint32_t count = 0;           // entries written
+  float threshold = 0.f;        // threshold used, pixels: pixel_error, or higher when the budget bound
+  bool budget_limited = false;  // the budget raised the threshold
+  bool budget_exceeded = false; // the visible roots alone exceed the budget (count > budget)
+  uint32_t visited = 0;         // nodes evaluated (a cost measure)
+};
+
+// The continuous cut for `params`, from the roots. `view` must have passed validateHierarchy.
+// Output order: level by level from the roots, increasing node index within a level (budget:
+// refinement order). Returns Ok, BadParams, or BufferTooSmall (capacity or scratch too small;
+// out.count is then 0).
+Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& params,
+                 void* scratch, size_t scratch_bytes);
+
+// Frame-coherent selection: the caller keeps a CutState between frames (one per view); each
+// call starts from the previous frame's front (selected and culled nodes) and only refines or
+// coarsens where the rule changed. The result is the same node set as selectCut for the same
+// view when bounds are nested (see above; order may differ). Memory: cutStateBytes(view)
+// bytes, caller-owned, passed to initCutState. With a surfel budget this falls back to
+// selectCut (the budgeted cut is not a threshold cut of the previous frame) and resets the state.
+// The fields are managed by initCutState and selectCutCoherent; set count = 0 to restart (e.g.
+// after a camera cut or a new hierarchy).
+struct CutState {
+  uint32_t* front = nullptr;    // [count] previous front, top bit set = culled
+  uint32_t* spare = nullptr;    // second buffer the next front is written to
+  uint32_t capacity = 0;        // entries of each buffer (the leaf count)
+  uint32_t count = 0;           // 0 = empty: the next call starts from the roots
+};
+size_t cutStateBytes(const HierarchyView& view);
+Status initCutState(CutState& state, void* memory, size_t bytes, const HierarchyView& view);
+Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& view,
+                         const ViewParams& params, void* scratch, size_t scratch_bytes);
+
+// Discrete levels. The caller keeps one LevelSelector per view. The level chosen is the
+// coarsest one (highest index; levels are stored finest first) whose projected error
+// level_error[l] * s / d is within the threshold, where d is the distance from the camera to
+// `model_sphere` (x, y, z, radius; see modelBoundingSphere). If none is, level 0 (finest).
+// Hysteresis: the current level is kept while its projected error stays within the threshold;
+// switching to a coarser level requires its projected error <= threshold * (1 - hysteresis),
+// so a camera hovering at a switching distance does not flicker.
+struct LevelSelector {
+  uint32_t level = kNoNode;     // current level; kNoNode = none yet (first call picks freely)
+  float hysteresis = 0.1f;      // [0, 1)
+};
+// The bounding sphere of the roots' spheres (the whole model).
+void modelBoundingSphere(float sphere[4], const HierarchyView& view);
+// Writes the chosen level to *level (and updates `state`). Returns Ok, BadParams or
+// BadCounts (the view has no levels).
+Status selectLevel(uint32_t* level, LevelSelector& state, const HierarchyView& view,
+                   const ViewParams& params, const float model_sphere[4]);
+
+}  // namespace rt
+}  // namespace fas

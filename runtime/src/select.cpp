@@ -1,0 +1,539 @@
+// Per-view selection on the surfel hierarchy: continuous cut (3D Tiles screen-space error
+// rule with bounding-sphere distance), a Potree-style budgeted refinement (priority queue on
+// projected error), morph factors for pop-free transitions, a frame-coherent update of the
+// previous front, and discrete level choice with hysteresis. The rules are stated in
+// select.h; this file only adds the why of the implementation.
+//
+// Core loop of the from-roots cut (no budget):
+//
+//   list = roots
+//   while list not empty:
+//     for n in list (increasing index):
+//       if culled(n): skip                              (subtree contributes nothing)
+//       elif refine(n): append children(n) to next list (children are contiguous)
+//       else: select n
+//     list = next list
+//
+// Because the pool is breadth-first and children are contiguous, each level's list is sorted
+// and its reads of error/bounds move forwards through memory.
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "fas/runtime/select.h"
+
+namespace fas {
+namespace rt {
+namespace {
+
+constexpr uint32_t kFlag = 0x80000000u;   // in level lists: subtree fully inside the frustum;
+constexpr uint32_t kIndex = 0x7fffffffu;  // in a CutState front: node culled
+
+enum class Eval : uint8_t { Select, Refine, Culled };
+
+struct Prepared {
+  float eye[3];
+  float scale;         // s
+  float threshold;     // pixels
+  float s_over_tau;    // s / threshold, +inf for threshold 0
+  bool cull;
+  float planes[24];    // normalized
+};
+
+bool finite3(const float* v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
+
+Status prepare(Prepared& p, const ViewParams& params) {
+  if (!finite3(params.camera_position)) return Status::BadParams;
+  std::memcpy(p.eye, params.camera_position, sizeof(p.eye));
+  float s = params.projection_scale;
+  if (s == 0.f) s = projectionScale(params.fov_y, params.viewport_height);
+  if (!(s > 0.f) || !std::isfinite(s)) return Status::BadParams;
+  if (!(params.pixel_error >= 0.f) || !std::isfinite(params.pixel_error)) return Status::BadParams;
+  p.scale = s;
+  p.threshold = params.pixel_error;
+  p.s_over_tau = p.threshold > 0.f ? s / p.threshold : INFINITY;
+  p.cull = params.frustum_planes != nullptr;
+  if (p.cull) {
+    for (int i = 0; i < 6; ++i) {
+      const float* q = params.frustum_planes + 4 * i;
+      if (!finite3(q) || !std::isfinite(q[3])) return Status::BadParams;
+      const float len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+      if (!(len > 0.f) || !std::isfinite(len)) return Status::BadParams;
+      for (int k = 0; k < 4; ++k) p.planes[4 * i + k] = q[k] / len;
+    }
+  }
+  return Status::Ok;
+}
+
+// refine(n) <=> proj(n) > threshold <=> max(|c - eye| - r, kMinDistance) < q, q = e s / threshold.
+// For q > kMinDistance that is |c - eye| < q + r, compared squared: no sqrt, no division.
+inline bool needsRefine(const Prepared& p, const HierarchyView& v, uint32_t n) {
+  if (v.child_count[n] == 0) return false;
+  const float e = v.error[n];
+  if (!(e > 0.f)) return false;
+  const float q = e * p.s_over_tau;
+  if (!(q > kMinDistance)) return false;
+  const float* b = v.bounds + 4 * size_t(n);
+  const float dx = b[0] - p.eye[0], dy = b[1] - p.eye[1], dz = b[2] - p.eye[2];
+  const float k = q + b[3];
+  return dx * dx + dy * dy + dz * dz < k * k;
+}
+
+// 0: outside a plane (culled), 1: intersects, 2: fully inside all planes.
+inline int frustumTest(const Prepared& p, const float* b) {
+  int result = 2;
+  for (int i = 0; i < 6; ++i) {
+    const float* q = p.planes + 4 * i;
+    const float dist = q[0] * b[0] + q[1] * b[1] + q[2] * b[2] + q[3];
+    if (dist < -b[3]) return 0;
+    if (dist < b[3]) result = 1;
+  }
+  return result;
+}
+
+inline Eval evaluate(const Prepared& p, const HierarchyView& v, uint32_t n) {
+  if (p.cull && frustumTest(p, v.bounds + 4 * size_t(n)) == 0) return Eval::Culled;
+  return needsRefine(p, v, n) ? Eval::Refine : Eval::Select;
+}
+
+// proj(n) in pixels (used for morph factors and the budget's priorities).
+inline float projected(const Prepared& p, const HierarchyView& v, uint32_t n) {
+  const float* b = v.bounds + 4 * size_t(n);
+  const float dx = b[0] - p.eye[0], dy = b[1] - p.eye[1], dz = b[2] - p.eye[2];
+  const float d = std::max(std::sqrt(dx * dx + dy * dy + dz * dz) - b[3], kMinDistance);
+  return v.error[n] * p.scale / d;
+}
+
+void* alignUp(void* ptr, size_t align, size_t& bytes) {
+  const uintptr_t a = reinterpret_cast<uintptr_t>(ptr);
+  const uintptr_t aligned = (a + align - 1) & ~uintptr_t(align - 1);
+  const size_t lost = size_t(aligned - a);
+  if (lost > bytes) {
+    bytes = 0;
+    return nullptr;
+  }
+  bytes -= lost;
+  return reinterpret_cast<void*>(aligned);
+}
+
+void resetOutput(CutOutput& out, const Prepared& p) {
+  out.count = 0;
+  out.threshold = p.threshold;
+  out.budget_limited = false;
+  out.budget_exceeded = false;
+  out.visited = 0;
+}
+
+Status checkOutput(const CutOutput& out, void* scratch, size_t scratch_bytes, const HierarchyView& v) {
+  if (!out.nodes) return Status::BufferTooSmall;
+  if (!scratch || scratch_bytes < selectScratchBound(v)) return Status::BufferTooSmall;
+  return Status::Ok;
+}
+
+// The from-roots cut without a budget. `front` (nullable) receives selected and culled nodes
+// (culled with kFlag) in traversal order, for a CutState.
+Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, const HierarchyView& v,
+                    const Prepared& p, uint32_t* list_a, uint32_t* list_b) {
+  uint32_t* cur = list_a;
+  uint32_t* next = list_b;
+  uint32_t cur_count = 0;
+  for (uint32_t r = 0; r < v.root_count; ++r) cur[cur_count++] = r;
+  uint32_t count = 0, fronts = 0, visited = 0;
+  const uint32_t capacity = out.capacity;
+  uint32_t* nodes = out.nodes;
+  while (cur_count) {
+    uint32_t next_count = 0;
+    visited += cur_count;
+    for (uint32_t i = 0; i < cur_count; ++i) {
+      const uint32_t entry = cur[i];
+      const uint32_t n = entry & kIndex;
+      uint32_t inside = entry & kFlag;
+      if (p.cull && !inside) {
+        const int f = frustumTest(p, v.bounds + 4 * size_t(n));
+        if (f == 0) {
+          if (front) front[fronts++] = n | kFlag;
+          continue;
+        }
+        if (f == 2) inside = kFlag;
+      }
+      if (needsRefine(p, v, n)) {
+        const uint32_t first = v.first_child[n], cc = v.child_count[n];
+        for (uint32_t c = 0; c < cc; ++c) next[next_count + c] = (first + c) | inside;
+        next_count += cc;
+      } else {
+        if (count == capacity) return Status::BufferTooSmall;
+        nodes[count++] = n;
+        if (front) front[fronts++] = n;
+      }
+    }
+    std::swap(cur, next);
+    cur_count = next_count;
+  }
+  out.count = count;
+  out.visited = visited;
+  if (front_count) *front_count = fronts;
+  return Status::Ok;
+}
+
+struct HeapEntry {
+  float key;
+  uint32_t node;
+};
+
+// Max-heap order: larger projected error first, ties by smaller node index (deterministic).
+inline bool before(const HeapEntry& a, const HeapEntry& b) {
+  return a.key > b.key || (a.key == b.key && a.node < b.node);
+}
+
+void heapPush(HeapEntry* heap, uint32_t& size, HeapEntry e) {
+  uint32_t i = size++;
+  while (i > 0) {
+    const uint32_t parent = (i - 1) / 2;
+    if (!before(e, heap[parent])) break;
+    heap[i] = heap[parent];
+    i = parent;
+  }
+  heap[i] = e;
+}
+
+void heapPop(HeapEntry* heap, uint32_t& size) {
+  const HeapEntry last = heap[--size];
+  uint32_t i = 0;
+  for (;;) {
+    uint32_t child = 2 * i + 1;
+    if (child >= size) break;
+    if (child + 1 < size && before(heap[child + 1], heap[child])) ++child;
+    if (!before(heap[child], last)) break;
+    heap[i] = heap[child];
+    i = child;
+  }
+  if (size) heap[i] = last;
+}
+
+// Budgeted cut: refine the largest projected error first while the count fits the budget.
+Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget,
+                     HeapEntry* heap) {
+  uint32_t heap_size = 0, count = 0, visited = 0;
+  const uint32_t capacity = out.capacity;
+  // A node that is visible goes to the output if it needs no refinement, else to the heap.
+  auto place = [&](uint32_t n) -> bool {
+    ++visited;
+    const float proj = projected(p, v, n);
+    if (v.child_count[n] == 0 || !needsRefine(p, v, n)) {
+      if (count == capacity) return false;
+      out.nodes[count++] = n;
+    } else {
+      heapPush(heap, heap_size, HeapEntry{proj, n});
+    }
+    return true;
+  };
+  auto visible = [&](uint32_t n) {
+    return !p.cull || frustumTest(p, v.bounds + 4 * size_t(n)) != 0;
+  };
+  for (uint32_t r = 0; r < v.root_count; ++r)
+    if (visible(r) && !place(r)) return Status::BufferTooSmall;
+
+  if (count + heap_size > budget) out.budget_exceeded = true;
+  while (heap_size && !out.budget_exceeded) {
+    const HeapEntry top = heap[0];
+    const uint32_t first = v.first_child[top.node], cc = v.child_count[top.node];
+    uint32_t shown = 0;
+    for (uint32_t c = first; c < first + cc; ++c) shown += visible(c) ? 1u : 0u;
+    // Refining replaces the node by its visible children.
+    if (uint64_t(count) + heap_size - 1 + shown > budget) {
+      out.budget_limited = true;
+      out.threshold = std::max(p.threshold, top.key);
+      break;
+    }
+    heapPop(heap, heap_size);
+    for (uint32_t c = first; c < first + cc; ++c)
+      if (visible(c) && !place(c)) return Status::BufferTooSmall;
+  }
+  if (uint64_t(count) + heap_size > capacity) return Status::BufferTooSmall;
+  for (uint32_t i = 0; i < heap_size; ++i) out.nodes[count++] = heap[i].node;
+  out.count = count;
+  out.visited = visited;
+  return Status::Ok;
+}
+
+// Parents and morph factors of the selected nodes (select.h gives the formula).
+void writeMorph(CutOutput& out, const HierarchyView& v, const Prepared& p) {
+  if (!out.parents && !out.morph) return;
+  const float tau = out.threshold;
+  for (uint32_t i = 0; i < out.count; ++i) {
+    const uint32_t n = out.nodes[i];
+    const uint32_t parent = v.parent[n];
+    if (out.parents) out.parents[i] = parent;
+    if (!out.morph) continue;
+    float t = 1.f;
+    if (parent != kNoNode) {
+      const float pp = projected(p, v, parent);
+      const float pn = projected(p, v, n);
+      if (pp > pn) {
+        t = (pp - tau) / (pp - pn);
+        if (!(t >= 0.f)) t = 0.f;  // also catches NaN from inf - inf
+        if (t > 1.f) t = 1.f;
+      }
+    }
+    out.morph[i] = t;
+  }
+}
+
+Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const ViewParams& params,
+                  void* scratch, size_t scratch_bytes) {
+  Prepared p;
+  const Status ps = prepare(p, params);
+  if (ps != Status::Ok) return ps;
+  resetOutput(out, p);
+  const Status os = checkOutput(out, scratch, scratch_bytes, v);
+  if (os != Status::Ok) return os;
+  void* aligned = alignUp(scratch, 8, scratch_bytes);
+  const uint32_t leaves = v.leaf_count;
+  Status s;
+  if (params.surfel_budget) {
+    if (state) state->count = 0;
+    s = cutWithBudget(out, v, p, params.surfel_budget, static_cast<HeapEntry*>(aligned));
+  } else {
+    uint32_t* list_a = static_cast<uint32_t*>(aligned);
+    uint32_t* list_b = list_a + leaves;
+    uint32_t fronts = 0;
+    s = cutFromRoots(out, state ? state->spare : nullptr, &fronts, v, p, list_a, list_b);
+    if (state) {
+      if (s == Status::Ok) {
+        std::swap(state->front, state->spare);
+        state->count = fronts;
+      } else {
+        state->count = 0;
+      }
+    }
+  }
+  if (s != Status::Ok) {
+    out.count = 0;
+    return s;
+  }
+  writeMorph(out, v, p);
+  return Status::Ok;
+}
+
+// One step of the coherent update: the subtree under a node that now needs refinement is
+// traversed breadth-first (siblings stay adjacent in the new front, so the next frame can
+// share their parent's evaluation). `ring` holds at most leaf_count live entries.
+struct Coherent {
+  const HierarchyView& v;
+  const Prepared& p;
+  CutOutput& out;
+  uint32_t* front;
+  uint32_t fronts = 0;
+  uint32_t* ring;
+  uint32_t ring_capacity;
+  uint32_t visited = 0;
+
+  bool emit(uint32_t n, Eval e) {
+    if (e == Eval::Culled) {
+      front[fronts++] = n | kFlag;
+      return true;
+    }
+    if (out.count == out.capacity) return false;
+    out.nodes[out.count++] = n;
+    front[fronts++] = n;
+    return true;
+  }
+
+  bool descend(uint32_t n) {
+    uint32_t head = 0, size = 0;
+    auto push = [&](uint32_t x) {
+      uint32_t at = head + size;
+      if (at >= ring_capacity) at -= ring_capacity;
+      ring[at] = x;
+      ++size;
+    };
+    auto pushChildren = [&](uint32_t x) {
+      const uint32_t first = v.first_child[x], cc = v.child_count[x];
+      for (uint32_t c = first; c < first + cc; ++c) push(c);
+    };
+    pushChildren(n);
+    while (size) {
+      const uint32_t c = ring[head];
+      if (++head == ring_capacity) head = 0;
+      --size;
+      ++visited;
+      const Eval e = evaluate(p, v, c);
+      if (e == Eval::Refine) {
+        pushChildren(c);
+      } else if (!emit(c, e)) {
+        return false;
+      }
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+float projectionScale(float fov_y_radians, float viewport_height_pixels) {
+  if (!(fov_y_radians > 0.f) || !(fov_y_radians < 3.14159f) || !(viewport_height_pixels > 0.f))
+    return 0.f;
+  return viewport_height_pixels / (2.f * std::tan(0.5f * fov_y_radians));
+}
+
+uint32_t selectCutBound(const HierarchyView& view) { return view.leaf_count; }
+
+size_t selectScratchBound(const HierarchyView& view) {
+  // Two level lists of uint32 or one heap of 8-byte entries, plus alignment slack.
+  return size_t(view.leaf_count) * 8 + 8;
+}
+
+Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& params,
+                 void* scratch, size_t scratch_bytes) {
+  return selectImpl(out, nullptr, view, params, scratch, scratch_bytes);
+}
+
+size_t cutStateBytes(const HierarchyView& view) { return size_t(view.leaf_count) * 2 * sizeof(uint32_t); }
+
+Status initCutState(CutState& state, void* memory, size_t bytes, const HierarchyView& view) {
+  state = CutState{};
+  if (!memory || bytes < cutStateBytes(view) || reinterpret_cast<uintptr_t>(memory) % alignof(uint32_t))
+    return Status::BufferTooSmall;
+  state.front = static_cast<uint32_t*>(memory);
+  state.spare = state.front + view.leaf_count;
+  state.capacity = view.leaf_count;
+  return Status::Ok;
+}
+
+Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v,
+                         const ViewParams& params, void* scratch, size_t scratch_bytes) {
+  if (!state.front || !state.spare || state.capacity < v.leaf_count) return Status::BufferTooSmall;
+  if (state.count == 0 || state.count > state.capacity || params.surfel_budget)
+    return selectImpl(out, &state, v, params, scratch, scratch_bytes);
+
+  Prepared p;
+  const Status ps = prepare(p, params);
+  if (ps != Status::Ok) return ps;
+  resetOutput(out, p);
+  const Status os = checkOutput(out, scratch, scratch_bytes, v);
+  if (os != Status::Ok) return os;
+
+  Coherent co{v, p, out, state.spare, 0, static_cast<uint32_t*>(scratch), v.leaf_count, 0};
+  // One-entry cache: consecutive front nodes are often siblings sharing a parent.
+  uint32_t cached_node = kNoNode;
+  Eval cached_eval = Eval::Select;
+  auto evalCached = [&](uint32_t n) {
+    if (n != cached_node) {
+      cached_node = n;
+      cached_eval = evaluate(p, v, n);
+      ++co.visited;
+    }
+    return cached_eval;
+  };
+  bool ok = true;
+  for (uint32_t i = 0; i < state.count && ok; ++i) {
+    const uint32_t n = state.front[i] & kIndex;
+    if (n >= v.node_count) {
+      ok = false;
+      break;
+    }
+    ++co.visited;
+    Eval e = evaluate(p, v, n);
+    if (e == Eval::Refine) {
+      ok = co.descend(n);
+      continue;
+    }
+    // Coarsen while the parent stops too. Only the first child climbs, so a parent reached
+    // from several front nodes is emitted once (its leftmost front descendant lies on the
+    // first-child chain, and stopping is inherited downwards under nested bounds).
+    uint32_t cur = n;
+    bool dropped = false;
+    for (;;) {
+      const uint32_t parent = v.parent[cur];
+      if (parent == kNoNode) break;
+      const Eval pe = evalCached(parent);
+      if (pe == Eval::Refine) break;
+      if (v.first_child[parent] != cur) {
+        dropped = true;
+        break;
+      }
+      cur = parent;
+      e = pe;
+    }
+    if (!dropped) ok = co.emit(cur, e);
+  }
+  out.visited = co.visited;
+  if (!ok) {
+    state.count = 0;
+    out.count = 0;
+    return Status::BufferTooSmall;
+  }
+  std::swap(state.front, state.spare);
+  state.count = co.fronts;
+  writeMorph(out, v, p);
+  return Status::Ok;
+}
+
+void modelBoundingSphere(float sphere[4], const HierarchyView& v) {
+  if (!v.bounds || v.root_count == 0) {
+    sphere[0] = sphere[1] = sphere[2] = sphere[3] = 0.f;
+    return;
+  }
+  // Sphere-of-spheres merge in double, roots in index order (deterministic).
+  double c[3] = {v.bounds[0], v.bounds[1], v.bounds[2]};
+  double r = v.bounds[3];
+  for (uint32_t i = 1; i < v.root_count; ++i) {
+    const float* b = v.bounds + 4 * size_t(i);
+    const double d[3] = {b[0] - c[0], b[1] - c[1], b[2] - c[2]};
+    const double dist = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (dist + b[3] <= r) continue;  // inside already
+    if (dist + r <= b[3]) {          // contains the current sphere
+      c[0] = b[0], c[1] = b[1], c[2] = b[2];
+      r = b[3];
+      continue;
+    }
+    const double nr = 0.5 * (dist + r + b[3]);
+    const double shift = (nr - r) / dist;
+    for (int k = 0; k < 3; ++k) c[k] += d[k] * shift;
+    r = nr;
+  }
+  for (int k = 0; k < 3; ++k) sphere[k] = float(c[k]);
+  // Round the radius up so float rounding of the center cannot leave a root outside.
+  sphere[3] = std::nextafter(float(r * (1.0 + 1e-6)), INFINITY);
+}
+
+Status selectLevel(uint32_t* level, LevelSelector& state, const HierarchyView& v,
+                   const ViewParams& params, const float model_sphere[4]) {
+  Prepared p;
+  const Status ps = prepare(p, params);
+  if (ps != Status::Ok) return ps;
+  if (!level || !model_sphere || !finite3(model_sphere) || !std::isfinite(model_sphere[3]))
+    return Status::BadParams;
+  if (!(state.hysteresis >= 0.f) || !(state.hysteresis < 1.f)) return Status::BadParams;
+  if (v.level_count == 0 || !v.level_error) return Status::BadCounts;
+
+  const float dx = model_sphere[0] - p.eye[0], dy = model_sphere[1] - p.eye[1],
+              dz = model_sphere[2] - p.eye[2];
+  const float d = std::max(std::sqrt(dx * dx + dy * dy + dz * dz) - model_sphere[3], kMinDistance);
+  const float px_per_unit = p.scale / d;
+  // Coarsest level whose projected error is within `tau`; level 0 when none is.
+  auto coarsestWithin = [&](float tau) {
+    uint32_t best = 0;
+    bool found = false;
+    for (uint32_t l = 0; l < v.level_count; ++l)
+      if (v.level_error[l] * px_per_unit <= tau) best = l, found = true;
+    return found ? best : kNoNode;
+  };
+  const uint32_t plain = coarsestWithin(p.threshold);
+  uint32_t chosen;
+  if (state.level >= v.level_count) {
+    chosen = plain == kNoNode ? 0 : plain;
+  } else if (v.level_error[state.level] * px_per_unit > p.threshold) {
+    chosen = plain == kNoNode ? 0 : plain;  // must get finer: no hysteresis on the way in
+  } else {
+    const uint32_t coarser = coarsestWithin(p.threshold * (1.f - state.hysteresis));
+    chosen = (coarser != kNoNode && coarser > state.level) ? coarser : state.level;
+  }
+  state.level = chosen;
+  *level = chosen;
+  return Status::Ok;
+}
+
+}  // namespace rt
+}  // namespace fas

@@ -1,0 +1,206 @@
+#pragma once
+// Synthetic surfel hierarchies with answers known by construction, for the runtime's tests,
+// benchmark and examples: the leaves are a width x height grid of disks (spacing 1) on a
+// height field z = amplitude * sin(x / 7) * cos(y / 5); the grid is split into root tiles,
+// and each tile is split in half along its longer side until single cells remain (a binary
+// tree, like the baker's pairwise collapses). Node order is breadth-first from the roots with
+// contiguous children, as in a baked asset.
+//
+//   tile 4x2 -> 2x2 | 2x2 -> 1x2 | 1x2 ... -> 1x1 leaves
+//
+// Bounds are merged bottom-up (each child's sphere lies inside its parent's: nested), the
+// error of an interior node is kErrorScale times its sphere radius (monotone towards the
+// roots; a merged disk deviates from its leaves by a fraction of its extent), leaves have
+// error 0. Levels: level 0 is the leaves; level l >= 1 is the cut at error kErrorScale * 2^l.
+// Build time and memory are O(nodes): ~40 bytes per node without surfel attributes.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "fas/runtime/hierarchy.h"
+
+namespace fas {
+namespace test {
+
+inline constexpr float kErrorScale = 0.05f;
+
+struct SyntheticHierarchy {
+  uint32_t leaf_count = 0;
+  uint32_t root_count = 0;
+  std::vector<uint32_t> parent, first_child, child_count, step;
+  std::vector<float> error, bounds;
+  std::vector<float> level_error;
+  std::vector<uint32_t> level_size;
+  // Surfel attributes of every node (only with `with_surfels`): pool data for renderers.
+  std::vector<float> positions, normals, radii, colors;
+
+  uint32_t nodeCount() const { return uint32_t(parent.size()); }
+
+  rt::HierarchyView view() const {
+    rt::HierarchyView v;
+    v.version = rt::kHierarchyVersion;
+    v.node_count = nodeCount();
+    v.leaf_count = leaf_count;
+    v.root_count = root_count;
+    v.parent = parent.data();
+    v.first_child = first_child.data();
+    v.child_count = child_count.data();
+    v.step = step.data();
+    v.error = error.data();
+    v.bounds = bounds.data();
+    v.level_count = uint32_t(level_error.size());
+    v.level_error = level_error.data();
+    v.level_size = level_size.data();
+    return v;
+  }
+};
+
+inline float syntheticHeight(float x, float y, float amplitude) {
+  return amplitude * std::sin(x / 7.f) * std::cos(y / 5.f);
+}
+
+// width, height <= 65535; root tiles of tile x tile cells (the last row/column may be smaller).
+inline SyntheticHierarchy makeGridHierarchy(uint32_t width, uint32_t height, uint32_t tile,
+                                            float amplitude = 0.f, bool with_surfels = false,
+                                            uint32_t level_count = 5) {
+  struct Rect {
+    uint16_t x, y, w, h;
+  };
+  SyntheticHierarchy s;
+  const uint64_t leaves = uint64_t(width) * height;
+  const uint32_t tiles_x = (width + tile - 1) / tile, tiles_y = (height + tile - 1) / tile;
+  s.leaf_count = uint32_t(leaves);
+  s.root_count = tiles_x * tiles_y;
+  const size_t n = size_t(2 * leaves - s.root_count);
+  s.parent.resize(n);
+  s.first_child.assign(n, 0);
+  s.child_count.assign(n, 0);
+  s.step.assign(n, 0);
+  s.error.assign(n, 0.f);
+  s.bounds.resize(4 * n);
+  std::vector<Rect> rects(n);
+
+  size_t count = 0;
+  for (uint32_t ty = 0; ty < tiles_y; ++ty)
+    for (uint32_t tx = 0; tx < tiles_x; ++tx) {
+      const uint32_t x = tx * tile, y = ty * tile;
+      rects[count] = Rect{uint16_t(x), uint16_t(y), uint16_t(std::min(tile, width - x)),
+                          uint16_t(std::min(tile, height - y))};
+      s.parent[count] = rt::kNoNode;
+      ++count;
+    }
+  // Top-down split in index order: appending children keeps the order breadth-first.
+  for (size_t i = 0; i < count; ++i) {
+    const Rect r = rects[i];
+    if (r.w * uint32_t(r.h) == 1) continue;
+    Rect a = r, b = r;
+    if (r.w >= r.h) {
+      a.w = uint16_t(r.w / 2);
+      b.x = uint16_t(r.x + a.w);
+      b.w = uint16_t(r.w - a.w);
+    } else {
+      a.h = uint16_t(r.h / 2);
+      b.y = uint16_t(r.y + a.h);
+      b.h = uint16_t(r.h - a.h);
+    }
+    s.first_child[i] = uint32_t(count);
+    s.child_count[i] = 2;
+    rects[count] = a;
+    s.parent[count++] = uint32_t(i);
+    rects[count] = b;
+    s.parent[count++] = uint32_t(i);
+  }
+
+  const float leaf_radius = 0.75f;  // covers the unit grid
+  if (with_surfels) {
+    s.positions.resize(3 * n);
+    s.normals.resize(3 * n);
+    s.radii.resize(n);
+    s.colors.resize(3 * n);
+  }
+  // Bottom-up: children have larger indices than their parent.
+  for (size_t i = n; i-- > 0;) {
+    float* b = &s.bounds[4 * i];
+    if (s.child_count[i] == 0) {
+      const float x = rects[i].x, y = rects[i].y;
+      b[0] = x, b[1] = y, b[2] = syntheticHeight(x, y, amplitude), b[3] = leaf_radius;
+      if (with_surfels) {
+        s.positions[3 * i] = b[0], s.positions[3 * i + 1] = b[1], s.positions[3 * i + 2] = b[2];
+        // Height-field normal (-dz/dx, -dz/dy, 1), normalized.
+        const float gx = amplitude / 7.f * std::cos(x / 7.f) * std::cos(y / 5.f);
+        const float gy = -amplitude / 5.f * std::sin(x / 7.f) * std::sin(y / 5.f);
+        const float len = std::sqrt(gx * gx + gy * gy + 1.f);
+        s.normals[3 * i] = -gx / len, s.normals[3 * i + 1] = -gy / len, s.normals[3 * i + 2] = 1.f / len;
+        s.radii[i] = leaf_radius;
+        // A checker of 8-cell squares with a smooth gradient: detail that LOD visibly averages.
+        const bool odd = ((rects[i].x / 8) + (rects[i].y / 8)) % 2;
+        s.colors[3 * i] = odd ? 0.9f : 0.1f + 0.6f * x / float(width);
+        s.colors[3 * i + 1] = odd ? 0.8f : 0.2f;
+        s.colors[3 * i + 2] = odd ? 0.2f : 0.1f + 0.7f * y / float(height);
+      }
+      continue;
+    }
+    const uint32_t c0 = s.first_child[i], c1 = c0 + 1;
+    const float* a = &s.bounds[4 * size_t(c0)];
+    const float* e = &s.bounds[4 * size_t(c1)];
+    const double d[3] = {double(e[0]) - a[0], double(e[1]) - a[1], double(e[2]) - a[2]};
+    const double dist = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    double c[3], r;
+    if (dist + e[3] <= a[3]) {
+      c[0] = a[0], c[1] = a[1], c[2] = a[2], r = a[3];
+    } else if (dist + a[3] <= e[3]) {
+      c[0] = e[0], c[1] = e[1], c[2] = e[2], r = e[3];
+    } else {
+      r = 0.5 * (dist + a[3] + e[3]);
+      const double t = (r - a[3]) / dist;
+      for (int k = 0; k < 3; ++k) c[k] = a[k] + d[k] * t;
+    }
+    b[0] = float(c[0]), b[1] = float(c[1]), b[2] = float(c[2]);
+    // Round up so each child's sphere is inside the parent's in float arithmetic too.
+    float rf = float(r * (1.0 + 1e-6)) + 1e-6f;
+    for (const float* ch : {a, e}) {
+      const float dx = ch[0] - b[0], dy = ch[1] - b[1], dz = ch[2] - b[2];
+      rf = std::max(rf, std::sqrt(dx * dx + dy * dy + dz * dz) + ch[3]);
+    }
+    b[3] = rf;
+    s.error[i] = kErrorScale * rf;
+    s.step[i] = uint32_t(n - i);
+    if (with_surfels) {
+      for (int k = 0; k < 3; ++k) {
+        s.positions[3 * i + k] = 0.5f * (s.positions[3 * c0 + k] + s.positions[3 * c1 + k]);
+        s.normals[3 * i + k] = s.normals[3 * c0 + k] + s.normals[3 * c1 + k];
+        s.colors[3 * i + k] = 0.5f * (s.colors[3 * c0 + k] + s.colors[3 * c1 + k]);
+      }
+      const float* nn = &s.normals[3 * i];
+      const float len = std::sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
+      for (int k = 0; k < 3; ++k) s.normals[3 * i + k] /= len > 0.f ? len : 1.f;
+      // Area-preserving merge of two disks.
+      s.radii[i] = std::sqrt(s.radii[c0] * s.radii[c0] + s.radii[c1] * s.radii[c1]);
+    }
+  }
+
+  // Levels: 0 = leaves; l >= 1 = nodes with error <= 2^l whose parent's error is larger.
+  s.level_error.push_back(0.f);
+  s.level_size.push_back(s.leaf_count);
+  for (uint32_t l = 1; l < level_count; ++l) {
+    const float limit = kErrorScale * std::ldexp(1.f, int(l));
+    uint32_t size = 0;
+    float max_error = 0.f;
+    for (size_t i = 0; i < n; ++i) {
+      const bool within = s.error[i] <= limit;
+      const bool parent_over = s.parent[i] == rt::kNoNode || s.error[s.parent[i]] > limit;
+      if (within && parent_over) {
+        ++size;
+        max_error = std::max(max_error, s.error[i]);
+      }
+    }
+    s.level_error.push_back(max_error);
+    s.level_size.push_back(size);
+  }
+  return s;
+}
+
+}  // namespace test
+}  // namespace fas

@@ -1,0 +1,416 @@
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "cut_checks.h"
+#include "fas/runtime/select.h"
+#include "synthetic_hierarchy.h"
+
+using fas::rt::CutOutput;
+using fas::rt::CutState;
+using fas::rt::HierarchyView;
+using fas::rt::kNoNode;
+using fas::rt::Status;
+using fas::rt::ViewParams;
+using fas::test::checkPartition;
+using fas::test::makeGridHierarchy;
+
+namespace {
+
+// Owns every buffer a selection needs, sized by the bound functions.
+struct Buffers {
+  std::vector<uint32_t> nodes, parents;
+  std::vector<float> morph;
+  std::vector<uint8_t> scratch;
+  std::vector<uint32_t> state_memory;
+  CutState state;
+
+  explicit Buffers(const HierarchyView& v)
+      : nodes(fas::rt::selectCutBound(v)),
+        parents(nodes.size()),
+        morph(nodes.size()),
+        scratch(fas::rt::selectScratchBound(v)),
+        state_memory(fas::rt::cutStateBytes(v) / 4) {
+    REQUIRE(fas::rt::initCutState(state, state_memory.data(), state_memory.size() * 4, v) == Status::Ok);
+  }
+  CutOutput output(bool extras = false) {
+    CutOutput o;
+    o.nodes = nodes.data();
+    o.capacity = uint32_t(nodes.size());
+    if (extras) o.parents = parents.data(), o.morph = morph.data();
+    return o;
+  }
+  CutOutput cut(const HierarchyView& v, const ViewParams& p, bool extras = false) {
+    CutOutput o = output(extras);
+    REQUIRE(fas::rt::selectCut(o, v, p, scratch.data(), scratch.size()) == Status::Ok);
+    return o;
+  }
+  CutOutput coherent(const HierarchyView& v, const ViewParams& p, bool extras = false) {
+    CutOutput o = output(extras);
+    REQUIRE(fas::rt::selectCutCoherent(o, state, v, p, scratch.data(), scratch.size()) == Status::Ok);
+    return o;
+  }
+  std::vector<uint32_t> sorted(const CutOutput& o) const {
+    std::vector<uint32_t> s(nodes.begin(), nodes.begin() + o.count);
+    std::sort(s.begin(), s.end());
+    return s;
+  }
+};
+
+ViewParams params(float x, float y, float z, float pixel_error = 1.f) {
+  ViewParams p;
+  p.camera_position[0] = x, p.camera_position[1] = y, p.camera_position[2] = z;
+  p.fov_y = 1.0f;
+  p.viewport_height = 720.f;
+  p.pixel_error = pixel_error;
+  return p;
+}
+
+float projectedError(const HierarchyView& v, const ViewParams& p, uint32_t n) {
+  const float* b = v.bounds + 4 * size_t(n);
+  const float dx = b[0] - p.camera_position[0], dy = b[1] - p.camera_position[1],
+              dz = b[2] - p.camera_position[2];
+  const float d = std::max(std::sqrt(dx * dx + dy * dy + dz * dz) - b[3], fas::rt::kMinDistance);
+  return v.error[n] * fas::rt::projectionScale(p.fov_y, p.viewport_height) / d;
+}
+
+// SplitMix64 for camera paths.
+struct Rng {
+  uint64_t state;
+  float uniform(float lo, float hi) {
+    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    z ^= z >> 31;
+    return lo + (hi - lo) * float(z >> 40) * (1.f / 16777216.f);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("selectCut") {
+  // 64 x 48 leaves in 16 x 16 root tiles on a wavy height field.
+  const auto h = makeGridHierarchy(64, 48, 16, 3.f);
+  const HierarchyView v = h.view();
+  std::vector<uint8_t> vs(fas::rt::validateScratchBound(v.node_count));
+  REQUIRE(fas::rt::validateHierarchy(v, vs.data(), vs.size()) == Status::Ok);
+  Buffers buf(v);
+
+  SECTION("every cut is a partition of the visible leaves") {
+    Rng rng{1};
+    const float lo[3] = {10.f, 5.f, -10.f}, hi[3] = {40.f, 30.f, 10.f};
+    const std::vector<float> box = fas::test::boxPlanes(lo, hi);
+    for (int i = 0; i < 60; ++i) {
+      ViewParams p = params(rng.uniform(-50, 110), rng.uniform(-50, 100), rng.uniform(1, 150),
+                            rng.uniform(0.2f, 8.f));
+      if (i % 2) p.frustum_planes = box.data();
+      const CutOutput o = buf.cut(v, p);
+      const auto report = checkPartition(v, buf.nodes.data(), o.count, p.frustum_planes);
+      INFO("camera " << i << ": " << report.problem);
+      REQUIRE(report.ok);
+      if (!p.frustum_planes) REQUIRE(report.visible_leaves_covered == v.leaf_count);
+    }
+  }
+  SECTION("selected nodes are within the threshold and their parents are not") {
+    const ViewParams p = params(20, 10, 30, 2.f);
+    const CutOutput o = buf.cut(v, p);
+    REQUIRE(o.count > v.root_count);
+    REQUIRE(o.count < v.leaf_count);
+    for (uint32_t i = 0; i < o.count; ++i) {
+      const uint32_t n = buf.nodes[i];
+      if (v.child_count[n]) REQUIRE(projectedError(v, p, n) <= p.pixel_error * 1.0001f);
+      if (v.parent[n] != kNoNode) REQUIRE(projectedError(v, p, v.parent[n]) > p.pixel_error * 0.9999f);
+    }
+  }
+  SECTION("moving the camera closer never selects fewer surfels") {
+    uint32_t previous = 0;
+    for (float z = 400.f; z > 0.5f; z *= 0.93f) {
+      const CutOutput o = buf.cut(v, params(30, 20, z));
+      REQUIRE(o.count >= previous);
+      previous = o.count;
+    }
+    REQUIRE(previous > v.leaf_count / 2);
+  }
+  SECTION("a threshold near zero selects the leaves") {
+    const CutOutput o = buf.cut(v, params(30, 20, 100, 1e-6f));
+    REQUIRE(o.count == v.leaf_count);
+    for (uint32_t i = 0; i < o.count; ++i) REQUIRE(v.child_count[buf.nodes[i]] == 0);
+    const CutOutput zero = buf.cut(v, params(30, 20, 100, 0.f));
+    REQUIRE(zero.count == v.leaf_count);
+  }
+  SECTION("a huge threshold selects the roots") {
+    const CutOutput o = buf.cut(v, params(30, 20, 100, 1e9f));
+    REQUIRE(o.count == v.root_count);
+    for (uint32_t i = 0; i < o.count; ++i) REQUIRE(buf.nodes[i] < v.root_count);
+  }
+  SECTION("a camera inside a node's sphere refines it") {
+    const CutOutput o = buf.cut(v, params(8, 8, 0.f, 1e6f));
+    // Huge threshold, but the camera sits inside the spheres above leaf (8, 8).
+    REQUIRE(o.count > v.root_count);
+  }
+  SECTION("a culled subtree contributes nothing") {
+    const float lo[3] = {1000, 1000, 1000}, hi[3] = {1001, 1001, 1001};
+    const auto far_box = fas::test::boxPlanes(lo, hi);
+    ViewParams p = params(30, 20, 50);
+    p.frustum_planes = far_box.data();
+    REQUIRE(buf.cut(v, p).count == 0);
+  }
+  SECTION("the budget is never exceeded and the cut stays a partition") {
+    Rng rng{7};
+    for (int i = 0; i < 40; ++i) {
+      ViewParams p = params(rng.uniform(-20, 80), rng.uniform(-20, 70), rng.uniform(1, 60), 0.5f);
+      p.surfel_budget = uint32_t(rng.uniform(float(v.root_count), 1500.f));
+      const CutOutput o = buf.cut(v, p, true);
+      REQUIRE(o.count <= p.surfel_budget);
+      REQUIRE_FALSE(o.budget_exceeded);
+      REQUIRE(checkPartition(v, buf.nodes.data(), o.count, nullptr).ok);
+      const CutOutput free_cut = buf.cut(v, [&] { ViewParams q = p; q.surfel_budget = 0; return q; }());
+      if (free_cut.count <= p.surfel_budget) {
+        // Not binding: same cut as without a budget.
+        REQUIRE_FALSE(o.budget_limited);
+      } else {
+        REQUIRE(o.budget_limited);
+        REQUIRE(o.threshold > p.pixel_error);
+        // The budgeted cut is the threshold cut at the raised threshold (up to ties).
+        ViewParams q = p;
+        q.surfel_budget = 0;
+        q.pixel_error = o.threshold * 1.0001f;
+        REQUIRE(buf.cut(v, q).count <= o.count);
+      }
+    }
+  }
+  SECTION("a budget below the visible roots returns the roots and says so") {
+    ViewParams p = params(30, 20, 50);
+    p.surfel_budget = 2;
+    const CutOutput o = buf.cut(v, p);
+    REQUIRE(o.budget_exceeded);
+    REQUIRE(o.count == v.root_count);
+  }
+  SECTION("buffers that are too small are reported") {
+    CutOutput o = buf.output();
+    o.capacity = 3;
+    REQUIRE(fas::rt::selectCut(o, v, params(30, 20, 5), buf.scratch.data(), buf.scratch.size()) ==
+            Status::BufferTooSmall);
+    REQUIRE(o.count == 0);
+    o = buf.output();
+    REQUIRE(fas::rt::selectCut(o, v, params(30, 20, 5), buf.scratch.data(), 16) == Status::BufferTooSmall);
+  }
+  SECTION("invalid view parameters are reported") {
+    CutOutput o = buf.output();
+    ViewParams p = params(30, 20, 5);
+    p.camera_position[1] = NAN;
+    REQUIRE(fas::rt::selectCut(o, v, p, buf.scratch.data(), buf.scratch.size()) == Status::BadParams);
+    p = params(30, 20, 5);
+    p.fov_y = 0.f;
+    REQUIRE(fas::rt::selectCut(o, v, p, buf.scratch.data(), buf.scratch.size()) == Status::BadParams);
+    p = params(30, 20, 5, -1.f);
+    REQUIRE(fas::rt::selectCut(o, v, p, buf.scratch.data(), buf.scratch.size()) == Status::BadParams);
+    p = params(30, 20, 5);
+    const float zero_planes[24] = {};
+    p.frustum_planes = zero_planes;
+    REQUIRE(fas::rt::selectCut(o, v, p, buf.scratch.data(), buf.scratch.size()) == Status::BadParams);
+  }
+  SECTION("a projection scale can be given instead of a field of view") {
+    ViewParams a = params(30, 20, 40);
+    ViewParams b = a;
+    b.fov_y = 0.f, b.viewport_height = 0.f;
+    b.projection_scale = fas::rt::projectionScale(a.fov_y, a.viewport_height);
+    const auto first = buf.sorted(buf.cut(v, a));
+    REQUIRE(buf.sorted(buf.cut(v, b)) == first);
+  }
+}
+
+TEST_CASE("selectCut morph factors") {
+  const auto h = makeGridHierarchy(64, 64, 32, 2.f);
+  const HierarchyView v = h.view();
+  Buffers buf(v);
+
+  SECTION("morph factors are in [0, 1] and parents are correct") {
+    Rng rng{3};
+    for (int i = 0; i < 30; ++i) {
+      ViewParams p = params(rng.uniform(-20, 80), rng.uniform(-20, 80), rng.uniform(2, 100), 1.5f);
+      if (i % 3 == 0) p.surfel_budget = 500;
+      const CutOutput o = buf.cut(v, p, true);
+      for (uint32_t k = 0; k < o.count; ++k) {
+        REQUIRE(buf.parents[k] == v.parent[buf.nodes[k]]);
+        REQUIRE(buf.morph[k] >= 0.f);
+        REQUIRE(buf.morph[k] <= 1.f);
+        if (buf.parents[k] == kNoNode) REQUIRE(buf.morph[k] == 1.f);
+      }
+    }
+  }
+  SECTION("a node appearing as the camera approaches in small steps starts at t near 0") {
+    std::vector<float> previous_t(v.node_count, -1.f);
+    std::vector<uint8_t> was_selected(v.node_count, 0);
+    uint32_t appeared = 0;
+    bool first = true;
+    for (float z = 300.f; z > 3.f; z *= 0.998f) {
+      const CutOutput o = buf.cut(v, params(20, 30, z, 1.f), true);
+      std::vector<uint8_t> now(v.node_count, 0);
+      for (uint32_t k = 0; k < o.count; ++k) {
+        const uint32_t n = buf.nodes[k];
+        now[n] = 1;
+        if (!first && !was_selected[n] && v.parent[n] != kNoNode) {
+          ++appeared;
+          INFO("node " << n << " appeared at t = " << buf.morph[k]);
+          REQUIRE(buf.morph[k] < 0.02f);
+        }
+        if (!first && was_selected[n]) {
+          // A node that stays selected changes t by a small amount per step (continuity).
+          REQUIRE(std::fabs(buf.morph[k] - previous_t[n]) < 0.05f);
+        }
+        previous_t[n] = buf.morph[k];
+      }
+      was_selected.swap(now);
+      first = false;
+    }
+    REQUIRE(appeared > 1000);
+  }
+  SECTION("t is 1 when the node is about to split and 0 when it just appeared") {
+    // Walk the camera down until node 0's children appear; their t must be tiny, and node 0's
+    // t just before the split close to 1.
+    float last_root_t = -1.f;
+    for (float z = 2000.f; z > 1.f; z *= 0.999f) {
+      const CutOutput o = buf.cut(v, params(32, 32, z, 1.f), true);
+      const bool root_selected = std::find(buf.nodes.begin(), buf.nodes.begin() + o.count, 0u) !=
+                                 buf.nodes.begin() + o.count;
+      if (!root_selected) {
+        REQUIRE(last_root_t > 0.98f);
+        break;
+      }
+      for (uint32_t k = 0; k < o.count; ++k)
+        if (buf.nodes[k] == 0) last_root_t = buf.morph[k];
+    }
+    REQUIRE(last_root_t > 0.f);
+  }
+}
+
+TEST_CASE("selectCutCoherent") {
+  const auto h = makeGridHierarchy(96, 80, 16, 4.f);
+  const HierarchyView v = h.view();
+  Buffers coherent(v), roots(v);
+
+  SECTION("the frame-coherent cut equals the from-roots cut for the same view") {
+    Rng rng{11};
+    const float lo[3] = {0.f, 10.f, -20.f}, hi[3] = {60.f, 50.f, 20.f};
+    const auto box = fas::test::boxPlanes(lo, hi);
+    float x = 48, y = 40, z = 200;
+    for (int frame = 0; frame < 300; ++frame) {
+      // Mostly small moves, sometimes a jump; culling on for a stretch of frames.
+      if (frame % 50 == 49) x = rng.uniform(-50, 150), y = rng.uniform(-50, 130), z = rng.uniform(1, 200);
+      x += rng.uniform(-1, 1), y += rng.uniform(-1, 1), z = std::max(0.5f, z * rng.uniform(0.95f, 1.02f));
+      ViewParams p = params(x, y, z, frame % 7 == 3 ? 3.f : 1.f);
+      if (frame >= 100 && frame < 200) p.frustum_planes = box.data();
+      const CutOutput a = coherent.coherent(v, p, true);
+      const CutOutput b = roots.cut(v, p);
+      INFO("frame " << frame);
+      REQUIRE(coherent.sorted(a) == roots.sorted(b));
+      // The extras match the node they sit next to.
+      for (uint32_t k = 0; k < a.count; ++k) REQUIRE(coherent.parents[k] == v.parent[coherent.nodes[k]]);
+    }
+  }
+  SECTION("small camera moves visit fewer nodes than the from-roots cut") {
+    coherent.coherent(v, params(48, 40, 30));
+    const CutOutput a = coherent.coherent(v, params(48.1f, 40, 30));
+    const CutOutput b = roots.cut(v, params(48.1f, 40, 30));
+    REQUIRE(a.count == b.count);
+    REQUIRE(a.visited < b.visited);
+  }
+  SECTION("a budget falls back to the from-roots cut and resets the state") {
+    coherent.coherent(v, params(48, 40, 30));
+    ViewParams p = params(48, 40, 30);
+    p.surfel_budget = 200;
+    const CutOutput a = coherent.coherent(v, p);
+    REQUIRE(a.count <= 200);
+    REQUIRE(coherent.state.count == 0);
+    REQUIRE(coherent.sorted(coherent.coherent(v, params(48, 40, 31))) == roots.sorted(roots.cut(v, params(48, 40, 31))));
+  }
+  SECTION("a state too small for the hierarchy is reported") {
+    CutState small;
+    std::vector<uint32_t> memory(4);
+    REQUIRE(fas::rt::initCutState(small, memory.data(), memory.size() * 4, v) == Status::BufferTooSmall);
+  }
+}
+
+TEST_CASE("selectLevel") {
+  const auto h = makeGridHierarchy(64, 64, 64, 0.f, false, 6);
+  const HierarchyView v = h.view();
+  float sphere[4];
+  fas::rt::modelBoundingSphere(sphere, v);
+  const float s = fas::rt::projectionScale(1.f, 720.f);
+  auto distanceFor = [&](float eye_z) {
+    return std::max(std::fabs(eye_z - sphere[2]) - sphere[3], fas::rt::kMinDistance);
+  };
+  // Camera above the sphere center, so the distance is simply |z - cz| - r.
+  auto at = [&](float z) { return params(sphere[0], sphere[1], z); };
+
+  SECTION("the coarsest level within the threshold is chosen") {
+    for (float z = sphere[2] + sphere[3] + 1.f; z < 50000.f; z *= 1.1f) {
+      fas::rt::LevelSelector sel;
+      uint32_t level = 99;
+      REQUIRE(fas::rt::selectLevel(&level, sel, v, at(z), sphere) == Status::Ok);
+      uint32_t expected = 0;
+      for (uint32_t l = 0; l < v.level_count; ++l)
+        if (v.level_error[l] * s / distanceFor(z) <= 1.f) expected = l;
+      REQUIRE(level == expected);
+    }
+  }
+  SECTION("a camera oscillating around a switching distance does not flip every frame") {
+    // Distance where level 3 becomes acceptable: error * s / d = 1.
+    const float d_switch = v.level_error[3] * s;
+    const float z_switch = sphere[2] + sphere[3] + d_switch;
+    fas::rt::LevelSelector sel;
+    uint32_t level = 0, switches = 0, last = kNoNode;
+    for (int frame = 0; frame < 100; ++frame) {
+      const float z = z_switch * (frame % 2 ? 1.03f : 0.97f);
+      REQUIRE(fas::rt::selectLevel(&level, sel, v, at(z), sphere) == Status::Ok);
+      if (last != kNoNode && level != last) ++switches;
+      last = level;
+    }
+    REQUIRE(switches <= 1);
+    // Without hysteresis the same path flips every frame.
+    fas::rt::LevelSelector plain;
+    plain.hysteresis = 0.f;
+    switches = 0, last = kNoNode;
+    for (int frame = 0; frame < 100; ++frame) {
+      const float z = z_switch * (frame % 2 ? 1.03f : 0.97f);
+      REQUIRE(fas::rt::selectLevel(&level, plain, v, at(z), sphere) == Status::Ok);
+      if (last != kNoNode && level != last) ++switches;
+      last = level;
+    }
+    REQUIRE(switches == 99);
+  }
+  SECTION("moving in always switches to a finer level at once") {
+    fas::rt::LevelSelector sel;
+    uint32_t level = 0;
+    REQUIRE(fas::rt::selectLevel(&level, sel, v, at(1e5f), sphere) == Status::Ok);
+    REQUIRE(level == v.level_count - 1);
+    REQUIRE(fas::rt::selectLevel(&level, sel, v, at(sphere[2] + sphere[3] + 1.f), sphere) == Status::Ok);
+    REQUIRE(level == 0);
+  }
+  SECTION("a view without levels is reported") {
+    HierarchyView none = v;
+    none.level_count = 0;
+    fas::rt::LevelSelector sel;
+    uint32_t level = 0;
+    REQUIRE(fas::rt::selectLevel(&level, sel, none, at(100), sphere) == Status::BadCounts);
+  }
+}
+
+TEST_CASE("modelBoundingSphere") {
+  const auto h = makeGridHierarchy(50, 30, 8, 5.f);
+  const HierarchyView v = h.view();
+  float sphere[4];
+  fas::rt::modelBoundingSphere(sphere, v);
+  SECTION("the sphere contains every root's sphere") {
+    for (uint32_t r = 0; r < v.root_count; ++r) {
+      const float* b = v.bounds + 4 * r;
+      const float d = std::sqrt((b[0] - sphere[0]) * (b[0] - sphere[0]) + (b[1] - sphere[1]) * (b[1] - sphere[1]) +
+                                (b[2] - sphere[2]) * (b[2] - sphere[2]));
+      REQUIRE(d + b[3] <= sphere[3]);
+    }
+    REQUIRE(sphere[3] < 40.f);  // not absurdly loose: the grid's half-diagonal is ~29
+  }
+}
