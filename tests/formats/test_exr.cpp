@@ -13,7 +13,7 @@
 
 #include "fas/formats/exr.h"
 #include "fas/formats/io.h"
-#include "fas/formats/png_writer.h"
+#include "fas/formats/image.h"
 
 namespace {
 
@@ -104,8 +104,8 @@ TEST_CASE("encodePng", "[png]") {
       img.rgba.insert(img.rgba.end(), {uint8_t(i), uint8_t(3 * i), uint8_t(255 - i), 255});
     std::vector<uint8_t> a, b;
     std::string error;
-    REQUIRE(fas::encodePng(a, img, "x.png", error));
-    REQUIRE(fas::encodePng(b, img, "x.png", error));
+    REQUIRE(fas::encodePng(img.rgba.data(), img.width, img.height, 4, a, error));
+    REQUIRE(fas::encodePng(img.rgba.data(), img.width, img.height, 4, b, error));
     CHECK(a == b);
     int w = 0, h = 0, n = 0;
     unsigned char* px = stbi_load_from_memory(a.data(), int(a.size()), &w, &h, &n, 4);
@@ -117,12 +117,11 @@ TEST_CASE("encodePng", "[png]") {
   }
 
   SECTION("a bad size is refused") {
-    fas::Image img;
-    img.width = 3;
-    img.height = 3;
+    const uint8_t pixels[4] = {1, 2, 3, 4};
     std::vector<uint8_t> out;
     std::string error;
-    CHECK_FALSE(fas::encodePng(out, img, "y.png", error));
-    CHECK(error.rfind("y.png: ", 0) == 0);
+    CHECK_FALSE(fas::encodePng(pixels, 0, 1, 4, out, error));
+    CHECK_FALSE(fas::encodePng(pixels, 1, 1, 2, out, error));
+    CHECK(error.find("channels") != std::string::npos);
   }
 }
