@@ -1,6 +1,8 @@
 fas_add_test(test_formats
-  SOURCES test_io.cpp test_ply.cpp test_ply_real.cpp
+  SOURCES test_io.cpp test_ply.cpp test_ply_real.cpp test_gltf_reader.cpp test_obj.cpp
   LIBS fas::formats)
+target_sources(test_formats PRIVATE test_exr.cpp)
+target_link_libraries(test_formats PRIVATE PkgConfig::STB)
 
 # libFuzzer target for the PLY reader: configure with clang, -DFAS_BUILD_FUZZERS=ON and
 # -DFAS_SANITIZE=address,undefined,fuzzer-no-link; run build/tests/formats/fuzz_ply <corpus dir>.
