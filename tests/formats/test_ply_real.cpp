@@ -6,6 +6,7 @@
 #include <string>
 
 #include "common/data.h"
+#include "fas/formats/model_reader.h"
 #include "fas/formats/ply.h"
 
 namespace {
@@ -88,5 +89,15 @@ TEST_CASE("readPly loads the real models with their published counts") {
     REQUIRE(l.model.triangles.empty());
     REQUIRE(l.report.attributes == std::vector<std::string>{"position", "color"});
     requireFinite(l.model.positions);
+  }
+  SECTION("readModel picks this reader for PLY files") {
+    FAS_REQUIRE_DATA("pcl_office1/office1.ply");
+    fas::InputModel model;
+    fas::ReadReport report;
+    std::string error;
+    REQUIRE(fas::readModel(fas::test::dataPath("pcl_office1/office1.ply"), {}, model, report, error));
+    REQUIRE(report.format == "ply-binary-le");
+    REQUIRE(model.vertexCount() == 254456);
+    REQUIRE(report.file_bytes == 3817085);
   }
 }
