@@ -105,12 +105,4 @@ bool writePng(const std::string& path, const uint8_t* pixels, uint32_t width, ui
   return writeFileAtomic(path, png.data(), png.size(), error);
 }
 
-bool writePng(const std::string& path, const Image& image, std::string& error) {
-  if (image.rgba.size() != size_t(image.width) * image.height * 4) {
-    error = path + ": image buffer size does not match its width and height";
-    return false;
-  }
-  return writePng(path, image.rgba.data(), image.width, image.height, 4, error);
-}
-
 }  // namespace fas
