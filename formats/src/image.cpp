@@ -29,6 +29,20 @@ bool decodeImage(const uint8_t* data, size_t size, const std::string& name, Imag
     return false;
   }
   int width = 0, height = 0, channels = 0;
+  // stb refuses PNGs over 2^30 decoded bytes itself, but then reports "unknown image type";
+  // reading the IHDR size here gives the real reason.
+  if (size >= 24 && std::memcmp(data, "\x89PNG\r\n\x1a\n", 8) == 0 && std::memcmp(data + 12, "IHDR", 4) == 0) {
+    auto be32 = [&](size_t at) {
+      return uint32_t(data[at]) << 24 | uint32_t(data[at + 1]) << 16 | uint32_t(data[at + 2]) << 8 | data[at + 3];
+    };
+    const uint32_t w = be32(16), h = be32(20);
+    if (w == 0 || h == 0 || uint64_t(w) * h > kMaxImagePixels) {
+      error = name + ": image is " + std::to_string(w) + "x" + std::to_string(h) +
+              ", larger than the supported 16384x16384";
+      if (w == 0 || h == 0) error = name + ": image has a zero size (" + std::to_string(w) + "x" + std::to_string(h) + ")";
+      return false;
+    }
+  }
   if (!stbi_info_from_memory(data, length, &width, &height, &channels)) {
     const char* reason = stbi_failure_reason();
     error = name + ": cannot decode image (" + (reason ? reason : "unknown format") + ")";

@@ -1,6 +1,8 @@
+// readModel: one entry point for every input format. The reader is chosen by the file's magic
+// bytes first (a GLB or PLY with the wrong extension still reads), its extension second; the
+// file is read once and handed to the reader in memory.
 #include "fas/formats/model_reader.h"
 
-#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -10,6 +12,24 @@
 #include "fas/formats/ply.h"
 
 namespace fas {
+namespace {
+
+bool startsWith(const std::vector<uint8_t>& bytes, const void* magic, size_t n) {
+  return bytes.size() >= n && std::memcmp(bytes.data(), magic, n) == 0;
+}
+
+// Names formats that are often passed by mistake (a texture instead of the model), so the
+// message says what the file is rather than only what it is not.
+const char* knownNonModel(const std::vector<uint8_t>& bytes) {
+  if (startsWith(bytes, "\x89PNG\r\n\x1a\n", 8)) return "a PNG image";
+  if (startsWith(bytes, "\xff\xd8\xff", 3)) return "a JPEG image";
+  if (startsWith(bytes, "v/1\x01", 4)) return "an OpenEXR image";
+  if (startsWith(bytes, "PK\x03\x04", 4)) return "a ZIP archive";
+  if (startsWith(bytes, "\x1f\x8b", 2)) return "a gzip archive";
+  return nullptr;
+}
+
+}  // namespace
 
 bool readModel(const std::string& path, const ReadOptions& options, InputModel& model,
                ReadReport& report, std::string& error) {
@@ -21,21 +41,22 @@ bool readModel(const std::string& path, const ReadOptions& options, InputModel& 
     error = path + ": file is empty (0 bytes)";
     return false;
   }
-  report.file_bytes = bytes.size();
-
-  auto starts_with = [&](const char* magic) {
-    const size_t n = std::strlen(magic);
-    return bytes.size() >= n && std::memcmp(bytes.data(), magic, n) == 0;
-  };
   const std::string ext = fileExtension(path);
 
   bool ok = false;
-  if (starts_with("ply")) {
+  bool uses_texture_option = false;
+  if (startsWith(bytes, "ply", 3)) {
     ok = readPlyFromMemory(bytes.data(), bytes.size(), path, model, report, error);
-  } else if (starts_with("glTF") || ext == ".gltf" || ext == ".glb") {
+  } else if (startsWith(bytes, "glTF", 4)) {
+    ok = readGltfFromMemory(bytes.data(), bytes.size(), path, model, report, error);
+  } else if (const char* what = knownNonModel(bytes)) {
+    error = path + ": this is " + what + ", not a 3D model (expected PLY, glTF/GLB or OBJ)";
+    return false;
+  } else if (ext == ".gltf" || ext == ".glb") {
     ok = readGltfFromMemory(bytes.data(), bytes.size(), path, model, report, error);
   } else if (ext == ".obj") {
-    ok = readObj(path, options.texture_path, model, report, error);
+    uses_texture_option = true;
+    ok = readObjFromMemory(bytes.data(), bytes.size(), path, options.texture_path, model, report, error);
   } else if (ext == ".ply") {
     error = path + ": not a PLY file (missing 'ply' magic line)";
     return false;
@@ -43,9 +64,14 @@ bool readModel(const std::string& path, const ReadOptions& options, InputModel& 
     error = path + ": unknown input format (expected .ply, .gltf, .glb or .obj)";
     return false;
   }
-  if (!ok) model = InputModel{};
+  if (!ok) {
+    model = InputModel{};
+    return false;
+  }
+  if (!options.texture_path.empty() && !uses_texture_option)
+    report.warnings.push_back("the texture option applies to OBJ input only: " + options.texture_path + " ignored");
   report.file_bytes = bytes.size();
-  return ok;
+  return true;
 }
 
 }  // namespace fas

@@ -198,21 +198,30 @@ class Unwelder {
 
 bool readObj(const std::string& path, const std::string& texture_path, InputModel& model,
              ReadReport& report, std::string& error) {
+  std::vector<uint8_t> bytes;
+  if (!readFileBytes(path, bytes, error)) {
+    model = InputModel{};
+    report = ReadReport{};
+    return false;
+  }
+  return readObjFromMemory(bytes.data(), bytes.size(), path, texture_path, model, report, error);
+}
+
+bool readObjFromMemory(const uint8_t* data, size_t size, const std::string& path,
+                       const std::string& texture_path, InputModel& model, ReadReport& report,
+                       std::string& error) {
   model = InputModel{};
   report = ReadReport{};
   report.format = "obj";
+  report.file_bytes = size;
   auto failWith = [&](const std::string& problem) {
     error = path + ": " + problem;
     model = InputModel{};
     return false;
   };
   try {
-    std::vector<uint8_t> bytes;
-    if (!readFileBytes(path, bytes, error)) return false;
-    report.file_bytes = bytes.size();
-    if (bytes.empty()) return failWith("file is empty (0 bytes)");
-    const std::string text(bytes.begin(), bytes.end());
-    bytes = {};
+    if (size == 0) return failWith("file is empty (0 bytes)");
+    const std::string text(reinterpret_cast<const char*>(data), size);
 
     ScanResult scan;
     if (std::string problem = scanObj(text, scan); !problem.empty()) return failWith(problem);
