@@ -153,7 +153,7 @@ uint32_t knnAll(std::vector<uint32_t>& out_neighbors, std::vector<float>* out_di
   if (out_dist2) out_dist2->assign(n * row, 0.f);
   if (row == 0) return 0;
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  threads = uint32_t(std::min<size_t>(threads, (n + 4095) / 4096));
+  threads = uint32_t(std::min<size_t>(threads, (n + 1023) / 1024));
   threads = std::max(1u, threads);
   // Each worker takes a contiguous slice of the tree's leaf order (spatially coherent queries)
   // and writes the rows of those points; rows are disjoint, so no synchronization is needed.

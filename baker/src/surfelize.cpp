@@ -245,6 +245,8 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
                                                   neighbors.data(), row, estimate_normal.data());
       if (context) context->report("surfelize", 0.65f);
       const bool all_free = normals_to_estimate == n;
+      // The mask now marks the normals to keep: given ones seed the propagation.
+      for (uint8_t& e : estimate_normal) e = uint8_t(e ^ 1u);
       report.orientation_components = orientNormals(
           out.normals.data(), out.positions.data(), n, neighbors.data(), row,
           all_free ? nullptr : estimate_normal.data(), options.has_viewpoint ? options.viewpoint : nullptr);

@@ -1,3 +1,3 @@
 fas_add_test(test_baker
-  SOURCES test_version.cpp test_cut.cpp test_surfelize.cpp test_texture.cpp
+  SOURCES test_version.cpp test_cut.cpp test_surfelize.cpp test_texture.cpp test_knn.cpp test_normals.cpp test_radii.cpp
   LIBS fas::baker)

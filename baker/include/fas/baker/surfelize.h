@@ -51,7 +51,7 @@ struct SurfelizeOptions {
   uint32_t radius_neighbors = 8;
   // [Limit: > 0] [Units: multiple of the k-th neighbor distance] Measured so that randomly
   // sampled surfaces are covered without holes (docs/surfelization.md, "Radii").
-  float radius_scale = 1.0f;
+  float radius_scale = 1.4f;
   // [Limit: bool] Single-view scans (a depth frame): orient estimated normals towards
   // `viewpoint` instead of away from each component's interior.
   bool has_viewpoint = false;

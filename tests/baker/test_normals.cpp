@@ -1,0 +1,279 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "common/synthetic.h"
+#include "fas/baker/knn.h"
+#include "fas/baker/normals.h"
+#include "fas/baker/surfelize.h"
+
+namespace {
+
+using fas::test::Rng;
+
+constexpr float kPi = 3.14159265358979f;
+
+// n points uniformly on the unit sphere around `center` with radial noise of +-noise.
+std::vector<float> spherePoints(size_t n, float noise, uint64_t seed, const float center[3]) {
+  Rng rng(seed);
+  std::vector<float> p;
+  while (p.size() < 3 * n) {
+    const float x = rng.uniform(-1, 1), y = rng.uniform(-1, 1), z = rng.uniform(-1, 1);
+    const float l = std::sqrt(x * x + y * y + z * z);
+    if (l < 0.1f || l > 1.f) continue;
+    const float r = 1.f + noise * rng.uniform(-1, 1);
+    p.insert(p.end(), {center[0] + r * x / l, center[1] + r * y / l, center[2] + r * z / l});
+  }
+  return p;
+}
+
+// n points uniformly (by area) on a torus around z, major radius R, minor a.
+std::vector<float> torusPoints(size_t n, float R, float a, float noise, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<float> p;
+  while (p.size() < 3 * n) {
+    const float u = rng.uniform(0, 2 * kPi), v = rng.uniform(0, 2 * kPi);
+    if (rng.uniform() * (R + a) > R + a * std::cos(v)) continue;  // area element (R + a cos v)
+    const float rr = a + noise * rng.uniform(-1, 1);
+    p.insert(p.end(), {(R + rr * std::cos(v)) * std::cos(u), (R + rr * std::cos(v)) * std::sin(u),
+                       rr * std::sin(v)});
+  }
+  return p;
+}
+
+struct Estimated {
+  std::vector<float> normals;
+  uint64_t components = 0;
+};
+
+Estimated estimateAndOrient(const std::vector<float>& p, uint32_t k, const float* viewpoint = nullptr) {
+  const size_t n = p.size() / 3;
+  fas::KdTree tree;
+  tree.build(p.data(), n);
+  std::vector<uint32_t> nbr;
+  const uint32_t row = fas::knnAll(nbr, nullptr, tree, k);
+  Estimated e;
+  e.normals.assign(3 * n, 0.f);
+  REQUIRE(fas::estimateNormals(e.normals.data(), p.data(), n, nbr.data(), row, nullptr) == 0);
+  e.components = fas::orientNormals(e.normals.data(), p.data(), n, nbr.data(), row, nullptr, viewpoint);
+  return e;
+}
+
+// Mean angle (degrees) between normals and the reference directions, and the count of normals
+// pointing against them.
+void compare(double& mean_deg, size_t& inward, const std::vector<float>& normals,
+             const std::vector<float>& reference) {
+  double sum = 0.0;
+  inward = 0;
+  const size_t n = normals.size() / 3;
+  for (size_t i = 0; i < n; ++i) {
+    const float* a = &normals[3 * i];
+    const float* b = &reference[3 * i];
+    const double lb = std::sqrt(double(b[0]) * b[0] + double(b[1]) * b[1] + double(b[2]) * b[2]);
+    const double c = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / lb;
+    if (c <= 0.0) ++inward;
+    sum += std::acos(std::fmin(1.0, std::fabs(c))) * 180.0 / 3.14159265358979;
+  }
+  mean_deg = sum / double(n);
+}
+
+std::vector<float> sphereReference(const std::vector<float>& p, const float center[3]) {
+  std::vector<float> r(p.size());
+  for (size_t i = 0; i < p.size(); ++i) r[i] = p[i] - center[i % 3];
+  return r;
+}
+
+std::vector<float> torusReference(const std::vector<float>& p, float R) {
+  std::vector<float> r(p.size());
+  for (size_t i = 0; i < p.size(); i += 3) {
+    const float l = std::sqrt(p[i] * p[i] + p[i + 1] * p[i + 1]);
+    r[i] = p[i] - R * p[i] / l;  // p minus the tube center
+    r[i + 1] = p[i + 1] - R * p[i + 1] / l;
+    r[i + 2] = p[i + 2];
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("estimateNormals") {
+  SECTION("points on a plane get its normal") {
+    const fas::SurfelCloud grid = fas::test::makePlaneGrid(20, 20, 0.1f, 0.075f);
+    fas::KdTree tree;
+    tree.build(grid.positions.data(), grid.size());
+    std::vector<uint32_t> nbr;
+    const uint32_t row = fas::knnAll(nbr, nullptr, tree, 16);
+    std::vector<float> normals(grid.positions.size());
+    REQUIRE(fas::estimateNormals(normals.data(), grid.positions.data(), grid.size(), nbr.data(), row, nullptr) == 0);
+    for (size_t i = 0; i < grid.size(); ++i) REQUIRE(std::fabs(normals[3 * i + 2]) == Approx(1.0).margin(1e-6));
+  }
+
+  SECTION("coincident points count as degenerate and get +z") {
+    std::vector<float> p(3 * 20, 1.f);
+    std::vector<uint32_t> nbr;
+    fas::KdTree tree;
+    tree.build(p.data(), 20);
+    const uint32_t row = fas::knnAll(nbr, nullptr, tree, 8);
+    std::vector<float> normals(p.size());
+    REQUIRE(fas::estimateNormals(normals.data(), p.data(), 20, nbr.data(), row, nullptr) == 20);
+    REQUIRE(normals[2] == 1.f);
+  }
+
+  SECTION("only the masked points are written") {
+    const fas::SurfelCloud grid = fas::test::makePlaneGrid(10, 10, 0.1f, 0.075f);
+    fas::KdTree tree;
+    tree.build(grid.positions.data(), grid.size());
+    std::vector<uint32_t> nbr;
+    const uint32_t row = fas::knnAll(nbr, nullptr, tree, 8);
+    std::vector<float> normals(grid.positions.size(), 7.f);
+    std::vector<uint8_t> mask(grid.size(), 0);
+    mask[5] = 1;
+    fas::estimateNormals(normals.data(), grid.positions.data(), grid.size(), nbr.data(), row, mask.data());
+    REQUIRE(normals[0] == 7.f);
+    REQUIRE(std::fabs(normals[3 * 5 + 2]) == Approx(1.0));
+  }
+}
+
+TEST_CASE("orientNormals") {
+  double mean_deg = 0.0;
+  size_t inward = 0;
+
+  SECTION("a sampled sphere's normals are accurate and all outward") {
+    const float center[3] = {3.f, -2.f, 5.f};  // off the origin: the rule must not assume it
+    for (float noise : {0.f, 0.002f}) {
+      const std::vector<float> p = spherePoints(6000, noise, 21, center);
+      const Estimated e = estimateAndOrient(p, 16);
+      compare(mean_deg, inward, e.normals, sphereReference(p, center));
+      CAPTURE(noise, mean_deg);
+      REQUIRE(mean_deg < 2.0);
+      REQUIRE(inward == 0);
+      REQUIRE(e.components == 1);
+    }
+  }
+
+  SECTION("a sampled torus's normals are accurate and all outward from the tube") {
+    for (float noise : {0.f, 0.002f}) {
+      const std::vector<float> p = torusPoints(12000, 1.f, 0.35f, noise, 22);
+      const Estimated e = estimateAndOrient(p, 16);
+      compare(mean_deg, inward, e.normals, torusReference(p, 1.f));
+      CAPTURE(noise, mean_deg);
+      REQUIRE(mean_deg < 2.0);
+      REQUIRE(inward == 0);
+    }
+  }
+
+  SECTION("the torus grid fixture is oriented outward") {
+    const fas::SurfelCloud t = fas::test::makeTorus(96, 32, 1.f, 0.3f);
+    const Estimated e = estimateAndOrient(t.positions, 16);
+    compare(mean_deg, inward, e.normals, t.normals);
+    REQUIRE(inward == 0);
+    REQUIRE(mean_deg < 2.0);
+  }
+
+  SECTION("separate components are each oriented outward") {
+    const float c1[3] = {0, 0, 0}, c2[3] = {10, 0, 0};
+    std::vector<float> p = spherePoints(3000, 0.f, 23, c1);
+    const std::vector<float> q = spherePoints(3000, 0.f, 24, c2);
+    p.insert(p.end(), q.begin(), q.end());
+    const Estimated e = estimateAndOrient(p, 16);
+    REQUIRE(e.components == 2);
+    std::vector<float> ref = sphereReference(p, c1);
+    for (size_t i = 3 * 3000; i < p.size(); ++i) ref[i] = p[i] - c2[i % 3];
+    compare(mean_deg, inward, e.normals, ref);
+    REQUIRE(inward == 0);
+  }
+
+  SECTION("with a viewpoint every normal faces it") {
+    // A single-view scan: the half sphere facing a sensor at (0, 0, 5), seen from inside
+    // would be wrong; seen from the sensor the normals point towards +z.
+    const float c[3] = {0, 0, 0};
+    std::vector<float> p;
+    const std::vector<float> all = spherePoints(6000, 0.f, 25, c);
+    for (size_t i = 0; i < all.size(); i += 3)
+      if (all[i + 2] > 0.2f) p.insert(p.end(), {all[i], all[i + 1], all[i + 2]});
+    const float view[3] = {0, 0, 5};
+    const Estimated e = estimateAndOrient(p, 16, view);
+    REQUIRE(e.components == 0);
+    compare(mean_deg, inward, e.normals, sphereReference(p, c));
+    REQUIRE(inward == 0);
+  }
+
+  SECTION("fixed normals seed the propagation and are kept") {
+    const float c[3] = {0, 0, 0};
+    const std::vector<float> p = spherePoints(4000, 0.f, 26, c);
+    const size_t n = p.size() / 3;
+    fas::KdTree tree;
+    tree.build(p.data(), n);
+    std::vector<uint32_t> nbr;
+    const uint32_t row = fas::knnAll(nbr, nullptr, tree, 16);
+    // Inward-pointing given normals: the propagation must follow them, not the outward rule.
+    std::vector<float> normals(p.size());
+    std::vector<uint8_t> fixed(n, 0), estimate(n, 1);
+    for (size_t i = 0; i < n; i += 50) {
+      fixed[i] = 1;
+      estimate[i] = 0;
+      for (int d = 0; d < 3; ++d) normals[3 * i + d] = -p[3 * i + d];
+    }
+    fas::estimateNormals(normals.data(), p.data(), n, nbr.data(), row, estimate.data());
+    fas::orientNormals(normals.data(), p.data(), n, nbr.data(), row, fixed.data(), nullptr);
+    compare(mean_deg, inward, normals, sphereReference(p, c));
+    REQUIRE(inward == n);
+    REQUIRE(normals[0] == -p[0]);
+  }
+}
+
+TEST_CASE("surfelize point normals") {
+  const float c[3] = {0, 0, 0};
+  const std::vector<float> p = spherePoints(4000, 0.f, 31, c);
+  fas::InputModel m;
+  m.positions = p;
+  fas::SurfelCloud cloud;
+  fas::SurfelizeReport report;
+  double mean_deg = 0.0;
+  size_t inward = 0;
+
+  SECTION("zero normals in a point set are re-estimated and agree with their neighbors") {
+    m.normals = p;  // exact outward normals, unit length
+    for (size_t i = 0; i < m.vertexCount(); i += 10) m.normals[3 * i] = m.normals[3 * i + 1] = m.normals[3 * i + 2] = 0.f;
+    m.normals[3 * 5] = NAN;
+    fas::surfelize(cloud, report, m, fas::SurfelizeOptions());
+    REQUIRE(report.normals_reestimated == 401);
+    REQUIRE(report.normals_estimated);
+    compare(mean_deg, inward, cloud.normals, p);
+    REQUIRE(inward == 0);
+    REQUIRE(mean_deg < 2.0);
+  }
+
+  SECTION("given normals are kept, renormalized") {
+    m.normals = p;
+    for (float& x : m.normals) x *= 3.f;
+    fas::surfelize(cloud, report, m, fas::SurfelizeOptions());
+    REQUIRE_FALSE(report.normals_estimated);
+    REQUIRE(report.normals_reestimated == 0);
+    for (size_t i = 0; i < 30; ++i) REQUIRE(cloud.normals[i] == Approx(p[i]).margin(1e-6));
+  }
+
+  SECTION("missing normals are estimated and oriented outward") {
+    fas::surfelize(cloud, report, m, fas::SurfelizeOptions());
+    REQUIRE(report.normals_estimated);
+    REQUIRE(report.orientation_components == 1);
+    compare(mean_deg, inward, cloud.normals, p);
+    REQUIRE(inward == 0);
+    REQUIRE(mean_deg < 2.0);
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const float* nn = &cloud.normals[3 * i];
+      REQUIRE(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2] == Approx(1.0).margin(1e-5));
+    }
+  }
+
+  SECTION("the result does not depend on the thread count") {
+    fas::SurfelizeOptions one, many;
+    one.threads = 1;
+    many.threads = 4;
+    fas::SurfelCloud other;
+    fas::surfelize(cloud, report, m, one);
+    fas::surfelize(other, report, m, many);
+    REQUIRE(cloud.normals == other.normals);
+    REQUIRE(cloud.radii == other.radii);
+  }
+}
