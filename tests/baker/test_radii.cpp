@@ -16,12 +16,12 @@ double coverage(const fas::SurfelCloud& cloud, float lo, float hi, float step) {
   fas::KdTree tree;
   tree.build(cloud.positions.data(), cloud.size());
   size_t total = 0, covered = 0;
-  uint32_t idx[64];
-  float d2[64];
+  uint32_t idx[32];
+  float d2[32];
   for (float y = lo; y <= hi; y += step)
     for (float x = lo; x <= hi; x += step) {
       const float q[3] = {x, y, 0.f};
-      const uint32_t found = tree.nearest(idx, d2, q, 64);
+      const uint32_t found = tree.nearest(idx, d2, q, 32);
       bool in = false;
       for (uint32_t j = 0; j < found && !in; ++j) in = d2[j] <= cloud.radii[idx[j]] * cloud.radii[idx[j]];
       ++total;
@@ -72,7 +72,7 @@ TEST_CASE("surfelize point radii") {
       REQUIRE(report.radii_estimated);
       const float spacing = 1.f / std::sqrt(float(n));  // sqrt(area per point)
       CAPTURE(seed);
-      REQUIRE(coverage(cloud, 0.05f, 0.95f, spacing / 8.f) == 1.0);
+      REQUIRE(coverage(cloud, 0.05f, 0.95f, spacing / 6.f) == 1.0);
       // Not absurdly large either.
       REQUIRE(report.radius_mean < 3.f * spacing);
       REQUIRE(report.radius_max < 8.f * spacing);

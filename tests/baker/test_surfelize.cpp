@@ -227,3 +227,108 @@ TEST_CASE("surfelize") {
     REQUIRE(last == 1.f);
   }
 }
+
+#include "fas/baker/knn.h"
+#include "fas/formats/ply.h"
+
+namespace {
+
+// Share of k-NN pairs (i, j) whose normals agree in sign (n_i . n_j > 0).
+double signAgreement(const fas::SurfelCloud& cloud, uint32_t k) {
+  fas::KdTree tree;
+  tree.build(cloud.positions.data(), cloud.size());
+  std::vector<uint32_t> nbr;
+  const uint32_t row = fas::knnAll(nbr, nullptr, tree, k);
+  size_t agree = 0;
+  for (size_t i = 0; i < cloud.size(); ++i)
+    for (uint32_t j = 0; j < row; ++j) {
+      const float* a = &cloud.normals[3 * i];
+      const float* b = &cloud.normals[3 * size_t(nbr[i * row + j])];
+      if (a[0] * b[0] + a[1] * b[1] + a[2] * b[2] > 0.f) ++agree;
+    }
+  return double(agree) / double(cloud.size() * row);
+}
+
+}  // namespace
+
+TEST_CASE("surfelize real models") {
+  fas::InputModel model;
+  fas::ReadReport read;
+  std::string error;
+  fas::SurfelCloud cloud;
+  fas::SurfelizeReport report;
+
+  SECTION("the bunny mesh gives four surfels per triangle, covering and outward") {
+    FAS_REQUIRE_DATA("bunny/bun_zipper.ply");
+    REQUIRE(fas::readPly(fas::test::dataPath("bunny/bun_zipper.ply"), model, read, error));
+    REQUIRE(model.triangleCount() == 69451);
+    fas::surfelize(cloud, report, model, fas::SurfelizeOptions());
+    REQUIRE(report.degenerate_triangles_skipped == 0);
+    REQUIRE(cloud.size() == 4 * 69451);
+    REQUIRE(report.geometry_only);
+    REQUIRE(report.radius_min > 0.f);
+    // The bunny's surfaces are consistently wound: neighboring surfels agree in sign.
+    REQUIRE(signAgreement(cloud, 8) > 0.99);
+  }
+
+  SECTION("the bunny's vertices as a point set get normals agreeing with the mesh's") {
+    FAS_REQUIRE_DATA("bunny/bun_zipper.ply");
+    REQUIRE(fas::readPly(fas::test::dataPath("bunny/bun_zipper.ply"), model, read, error));
+    // Reference: area-weighted vertex normals from the consistently wound mesh.
+    std::vector<double> ref(model.positions.size(), 0.0);
+    for (size_t t = 0; t < model.triangleCount(); ++t) {
+      const uint32_t* v = &model.triangles[3 * t];
+      const float* a = &model.positions[3 * size_t(v[0])];
+      const float* b = &model.positions[3 * size_t(v[1])];
+      const float* c = &model.positions[3 * size_t(v[2])];
+      const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
+      const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
+      const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                           e1[0] * e2[1] - e1[1] * e2[0]};
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) ref[3 * size_t(v[i]) + size_t(k)] += n[k];
+    }
+    fas::SurfelizeOptions options;
+    options.ignore_triangles = true;
+    fas::surfelize(cloud, report, model, options);
+    REQUIRE(cloud.size() == model.vertexCount());
+    REQUIRE(report.normals_estimated);
+    size_t referenced = 0, agree = 0;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const double d = dot(&cloud.normals[3 * i], &ref[3 * i]);
+      if (ref[3 * i] == 0.0 && ref[3 * i + 1] == 0.0 && ref[3 * i + 2] == 0.0) continue;  // unused vertex
+      ++referenced;
+      if (d > 0.0) ++agree;
+    }
+    CAPTURE(referenced, agree);
+    REQUIRE(double(agree) > 0.99 * double(referenced));
+  }
+
+  SECTION("the office scan's estimated normals are consistent and face the sensor") {
+    FAS_REQUIRE_DATA("pcl_office1/office1.ply");
+    REQUIRE(fas::readPly(fas::test::dataPath("pcl_office1/office1.ply"), model, read, error));
+    REQUIRE(model.vertexCount() == 254456);
+    fas::SurfelizeOptions options;
+    options.has_viewpoint = true;  // a Kinect frame: the sensor sits at the origin
+    fas::surfelize(cloud, report, model, options);
+    REQUIRE(report.normals_estimated);
+    REQUIRE(report.radii_estimated);
+    REQUIRE(report.color_source == "vertex");
+    REQUIRE(cloud.size() == 254456);
+    const double agree_view = signAgreement(cloud, 8);
+    CAPTURE(agree_view);
+    REQUIRE(agree_view > 0.95);
+    size_t away_from_sensor = 0;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const float* p = &cloud.positions[3 * i];
+      const float* n = &cloud.normals[3 * i];
+      if (p[0] * n[0] + p[1] * n[1] + p[2] * n[2] > 0.f) ++away_from_sensor;
+    }
+    REQUIRE(away_from_sensor == 0);
+    // Without the viewpoint the propagation alone must still be consistent.
+    fas::surfelize(cloud, report, model, fas::SurfelizeOptions());
+    const double agree_mst = signAgreement(cloud, 8);
+    CAPTURE(agree_mst, report.orientation_components);
+    REQUIRE(agree_mst > 0.95);
+  }
+}
