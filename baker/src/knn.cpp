@@ -108,16 +108,23 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
     items = heap_items.data();
   }
   Best best{items, k};
+  // Incremental distance (Arya and Mount 1993): each pending subtree carries the per-axis offsets
+  // from the query to its cell and their squared sum, a lower bound of the distance to any of
+  // its points. Crossing a split plane replaces that axis's offset.
   struct Pending {
     uint32_t node;
-    float plane_d2;  // lower bound of the distance to this subtree
+    float d2;
+    float offset[3];
   };
+  // The float bound may exceed the exact one by a few ulps; pruning only beyond this slack keeps
+  // the result exact (a candidate at exactly the k-th distance with a lower index is still seen).
+  constexpr float kSlack = 1.f + 1e-5f;
   Pending stack[kStackDepth * 2];
   uint32_t top = 0;
-  stack[top++] = {0, 0.f};
+  stack[top++] = {0, 0.f, {0.f, 0.f, 0.f}};
   while (top > 0) {
     const Pending item = stack[--top];
-    if (item.plane_d2 > best.bound()) continue;
+    if (item.d2 > best.bound() * kSlack) continue;
     const Node& node = nodes_[item.node];
     if (node.axis == 3) {
       for (uint32_t i = node.begin; i < node.end; ++i) {
@@ -129,14 +136,20 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
       }
       continue;
     }
-    const float delta = query[node.axis] - node.split;
+    const uint32_t axis = node.axis;
+    const float delta = query[axis] - node.split;
     const uint32_t near_child = delta < 0.f ? node.left : node.right;
     const uint32_t far_child = delta < 0.f ? node.right : node.left;
-    // Far child first on the stack so that the near child is visited first. The far child's
-    // bound is the larger of the parent's bound and the squared plane distance.
+    // Far child first on the stack so that the near child is visited first.
     assert(top + 2 <= kStackDepth * 2);
-    stack[top++] = {far_child, std::max(item.plane_d2, delta * delta)};
-    stack[top++] = {near_child, item.plane_d2};
+    Pending far_item = item;
+    far_item.node = far_child;
+    far_item.d2 = std::max(0.f, item.d2 - item.offset[axis] * item.offset[axis]) + delta * delta;
+    far_item.offset[axis] = delta;
+    stack[top++] = far_item;
+    Pending near_item = item;
+    near_item.node = near_child;
+    stack[top++] = near_item;
   }
   for (uint32_t i = 0; i < best.size; ++i) {
     out_indices[i] = items[i].index;

@@ -3,7 +3,7 @@
 // points", Sections 3.2-3.3). Details and the seed rule are in normals.h.
 //
 // orientNormals, as pseudocode:
-//   edges  = {(i, nbr[i][j])}, key = (bits(1 - |n_i . n_j|), i * k + j), sorted   // Kruskal
+//   edges  = {(i, nbr[i][j])}, key = (bits(1 - |n_i . n_j|), i * row + j), sorted   // Kruskal
 //   forest = edges joining different union-find sets
 //   for each tree: seeds = fixed points, or the farthest point from the tree centroid
 //                  oriented away from it; BFS from the seeds, n_child *= sign(n_parent . n_child)
@@ -81,11 +81,13 @@ void flip(float* n) {
 }  // namespace
 
 uint64_t estimateNormals(float* normals, const float* positions, size_t count,
-                         const uint32_t* neighbors, uint32_t k, const uint8_t* estimate) {
+                         const uint32_t* neighbors, uint32_t row, uint32_t k,
+                         const uint8_t* estimate) {
+  assert(k <= row);
   uint64_t degenerate = 0;
   for (size_t i = 0; i < count; ++i) {
     if (estimate && !estimate[i]) continue;
-    const uint32_t* nbr = neighbors + i * k;
+    const uint32_t* nbr = neighbors + i * row;
     // Mean and covariance relative to p_i (subtracting it first keeps precision far from the origin).
     const float* pi = positions + 3 * i;
     double mean[3] = {0, 0, 0};
@@ -120,8 +122,9 @@ uint64_t estimateNormals(float* normals, const float* positions, size_t count,
 }
 
 uint64_t orientNormals(float* normals, const float* positions, size_t count,
-                       const uint32_t* neighbors, uint32_t k, const uint8_t* fixed,
-                       const float* viewpoint) {
+                       const uint32_t* neighbors, uint32_t row, uint32_t k,
+                       const uint8_t* fixed, const float* viewpoint) {
+  assert(k <= row);
   if (viewpoint) {
     for (size_t i = 0; i < count; ++i) {
       if (fixed && fixed[i]) continue;
@@ -132,26 +135,26 @@ uint64_t orientNormals(float* normals, const float* positions, size_t count,
     return 0;
   }
   if (count == 0) return 0;
-  assert(count * size_t(k) < (size_t(1) << 32));
+  assert(count * size_t(row) < (size_t(1) << 32));
   // Kruskal on 64-bit keys: high half the weight's float bits (non-negative floats order like
   // their bit patterns), low half the directed edge id; unique keys make the sort deterministic.
   std::vector<uint64_t> keys;
   keys.reserve(count * k);
   for (size_t i = 0; i < count; ++i)
     for (uint32_t j = 0; j < k; ++j) {
-      const uint32_t other = neighbors[i * k + j];
+      const uint32_t other = neighbors[i * row + j];
       if (other == kNoPoint || other == i) continue;
       // Each undirected edge once: from its lower endpoint, or from the higher one when the lower
       // does not list it (asymmetric k-NN).
       if (other < i) {
-        const uint32_t* back = neighbors + size_t(other) * k;
+        const uint32_t* back = neighbors + size_t(other) * row;
         if (std::find(back, back + k, uint32_t(i)) != back + k) continue;
       }
       float w = 1.f - std::fabs(dot3(normals + 3 * i, normals + 3 * size_t(other)));
       w = std::max(w, 0.f);
       uint32_t bits;
       std::memcpy(&bits, &w, 4);
-      keys.push_back((uint64_t(bits) << 32) | uint64_t(i * k + j));
+      keys.push_back((uint64_t(bits) << 32) | uint64_t(i * row + j));
     }
   std::sort(keys.begin(), keys.end());
 
@@ -163,7 +166,7 @@ uint64_t orientNormals(float* normals, const float* positions, size_t count,
   tree_b.reserve(count);
   for (uint64_t key : keys) {
     const uint32_t e = uint32_t(key & 0xffffffffu);
-    const uint32_t a = e / k, b = neighbors[e];
+    const uint32_t a = e / row, b = neighbors[e];
     const uint32_t ra = findRoot(parent, a), rb = findRoot(parent, b);
     if (ra == rb) continue;
     parent[std::max(ra, rb)] = std::min(ra, rb);  // deterministic union: lower root wins

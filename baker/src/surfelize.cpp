@@ -239,44 +239,49 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
       row = knnAll(neighbors, radii_to_estimate > 0 ? &dist2 : nullptr, tree, k, options.threads);
     }
     if (context) context->report("surfelize", 0.5f);
+    if (radii_to_estimate > 0) {
+      report.radii_estimated = true;
+      const uint32_t rk = std::min(options.radius_neighbors, row);
+      const uint64_t fallback = estimateRadii(out.radii.data(), dist2.data(), n, row, rk,
+                                              options.radius_scale, estimate_radius.data());
+      char scale[32];
+      std::snprintf(scale, sizeof scale, "%.3g", double(options.radius_scale));
+      report.notes.push_back(
+          (given_radii ? std::to_string(radii_to_estimate) + " invalid radii re-estimated"
+                       : std::string("radii estimated from spacing")) +
+          " (" + scale + " x distance to neighbor " + std::to_string(rk) + ")");
+      if (fallback > 0)
+        report.notes.push_back(std::to_string(fallback) + " radii of duplicate points set to the mean radius");
+    }
+    std::vector<float>().swap(dist2);  // radii done: free before the orientation scratch
+    if (context) context->report("surfelize", 0.55f);
     if (normals_to_estimate > 0) {
       report.normals_estimated = true;
+      // PCA and orientation use the first normal_neighbors of each row (rows may be longer
+      // when radius_neighbors is larger).
+      const uint32_t nk = std::min(options.normal_neighbors, row);
       report.normals_degenerate = estimateNormals(out.normals.data(), out.positions.data(), n,
-                                                  neighbors.data(), row, estimate_normal.data());
+                                                  neighbors.data(), row, nk, estimate_normal.data());
       if (context) context->report("surfelize", 0.65f);
       const bool all_free = normals_to_estimate == n;
       // The mask now marks the normals to keep: given ones seed the propagation.
       for (uint8_t& e : estimate_normal) e = uint8_t(e ^ 1u);
       report.orientation_components = orientNormals(
-          out.normals.data(), out.positions.data(), n, neighbors.data(), row,
+          out.normals.data(), out.positions.data(), n, neighbors.data(), row, nk,
           all_free ? nullptr : estimate_normal.data(), options.has_viewpoint ? options.viewpoint : nullptr);
       std::string note = given_normals ? std::to_string(normals_to_estimate) +
                                              " zero or invalid normals re-estimated"
                                        : std::string("normals estimated");
-      note += " (PCA, k = " + std::to_string(row) + ", oriented ";
+      note += " (PCA, k = " + std::to_string(nk) + ", oriented ";
       if (options.has_viewpoint) note += "towards the viewpoint)";
-      else if (!all_free) note += "from the given neighbors' normals)";
+      else if (!all_free) note += "from the given normals)";
       else note += "outward, " + std::to_string(report.orientation_components) + " components)";
       report.notes.push_back(note);
       if (report.normals_degenerate > 0)
         report.notes.push_back(std::to_string(report.normals_degenerate) +
                                " normals without a plane among their neighbors (coincident points) set to +z");
     }
-    if (context) context->report("surfelize", 0.85f);
-    if (radii_to_estimate > 0) {
-      report.radii_estimated = true;
-      const uint32_t rk = std::min(options.radius_neighbors, row);
-      const uint64_t fallback = estimateRadii(out.radii.data(), dist2.data(), n, row, rk,
-                                              options.radius_scale, estimate_radius.data());
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "%s (%.3g x distance to neighbor %u)",
-                    given_radii ? (std::to_string(radii_to_estimate) + " invalid radii re-estimated").c_str()
-                                : "radii estimated from spacing",
-                    double(options.radius_scale), rk);
-      report.notes.push_back(buf);
-      if (fallback > 0)
-        report.notes.push_back(std::to_string(fallback) + " radii of duplicate points set to the mean radius");
-    }
+    if (context) context->report("surfelize", 0.95f);
   }
 
   for (size_t i = 0; i < n; ++i) {

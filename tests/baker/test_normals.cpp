@@ -54,8 +54,8 @@ Estimated estimateAndOrient(const std::vector<float>& p, uint32_t k, const float
   const uint32_t row = fas::knnAll(nbr, nullptr, tree, k);
   Estimated e;
   e.normals.assign(3 * n, 0.f);
-  REQUIRE(fas::estimateNormals(e.normals.data(), p.data(), n, nbr.data(), row, nullptr) == 0);
-  e.components = fas::orientNormals(e.normals.data(), p.data(), n, nbr.data(), row, nullptr, viewpoint);
+  REQUIRE(fas::estimateNormals(e.normals.data(), p.data(), n, nbr.data(), row, row, nullptr) == 0);
+  e.components = fas::orientNormals(e.normals.data(), p.data(), n, nbr.data(), row, row, nullptr, viewpoint);
   return e;
 }
 
@@ -104,7 +104,7 @@ TEST_CASE("estimateNormals") {
     std::vector<uint32_t> nbr;
     const uint32_t row = fas::knnAll(nbr, nullptr, tree, 16);
     std::vector<float> normals(grid.positions.size());
-    REQUIRE(fas::estimateNormals(normals.data(), grid.positions.data(), grid.size(), nbr.data(), row, nullptr) == 0);
+    REQUIRE(fas::estimateNormals(normals.data(), grid.positions.data(), grid.size(), nbr.data(), row, row, nullptr) == 0);
     for (size_t i = 0; i < grid.size(); ++i) REQUIRE(std::fabs(normals[3 * i + 2]) == Approx(1.0).margin(1e-6));
   }
 
@@ -115,7 +115,7 @@ TEST_CASE("estimateNormals") {
     tree.build(p.data(), 20);
     const uint32_t row = fas::knnAll(nbr, nullptr, tree, 8);
     std::vector<float> normals(p.size());
-    REQUIRE(fas::estimateNormals(normals.data(), p.data(), 20, nbr.data(), row, nullptr) == 20);
+    REQUIRE(fas::estimateNormals(normals.data(), p.data(), 20, nbr.data(), row, row, nullptr) == 20);
     REQUIRE(normals[2] == 1.f);
   }
 
@@ -128,7 +128,7 @@ TEST_CASE("estimateNormals") {
     std::vector<float> normals(grid.positions.size(), 7.f);
     std::vector<uint8_t> mask(grid.size(), 0);
     mask[5] = 1;
-    fas::estimateNormals(normals.data(), grid.positions.data(), grid.size(), nbr.data(), row, mask.data());
+    fas::estimateNormals(normals.data(), grid.positions.data(), grid.size(), nbr.data(), row, row, mask.data());
     REQUIRE(normals[0] == 7.f);
     REQUIRE(std::fabs(normals[3 * 5 + 2]) == Approx(1.0));
   }
@@ -214,8 +214,8 @@ TEST_CASE("orientNormals") {
       estimate[i] = 0;
       for (int d = 0; d < 3; ++d) normals[3 * i + d] = -p[3 * i + d];
     }
-    fas::estimateNormals(normals.data(), p.data(), n, nbr.data(), row, estimate.data());
-    fas::orientNormals(normals.data(), p.data(), n, nbr.data(), row, fixed.data(), nullptr);
+    fas::estimateNormals(normals.data(), p.data(), n, nbr.data(), row, row, estimate.data());
+    fas::orientNormals(normals.data(), p.data(), n, nbr.data(), row, row, fixed.data(), nullptr);
     compare(mean_deg, inward, normals, sphereReference(p, c));
     REQUIRE(inward == n);
     REQUIRE(normals[0] == -p[0]);

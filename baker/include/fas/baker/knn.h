@@ -8,7 +8,7 @@
 //
 // Build: O(n log n) (median splits on the widest axis, leaves of <= kLeafSize points, points
 // copied into leaf order for cache locality). Query: O(log n + k) expected for surface samples.
-// Memory: 16 bytes per point plus 24 bytes per node (about n / 4 nodes).
+// Memory: 16 bytes per point plus 24 bytes per node (about n / 8 nodes).
 
 #include <cstddef>
 #include <cstdint>
@@ -20,7 +20,7 @@ inline constexpr uint32_t kNoPoint = 0xffffffffu;
 
 class KdTree {
  public:
-  static constexpr uint32_t kLeafSize = 8;
+  static constexpr uint32_t kLeafSize = 16;
 
   // Indexes `count` points (3 floats each, finite). The tree keeps a copy; `positions` may be
   // freed afterwards.

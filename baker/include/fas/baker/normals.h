@@ -23,16 +23,17 @@
 namespace fas {
 
 // PCA normals for the points with estimate[i] != 0 (estimate null: all). `neighbors` holds
-// `k` indices per point (knnAll layout). Unit normals; a point whose neighborhood spans no
+// `row` indices per point (knnAll layout), of which the first k (<= row) are used. Unit normals; a point whose neighborhood spans no
 // plane direction (all coincident) gets (0, 0, 1) and is counted in the return value.
 uint64_t estimateNormals(float* normals, const float* positions, size_t count,
-                         const uint32_t* neighbors, uint32_t k, const uint8_t* estimate);
+                         const uint32_t* neighbors, uint32_t row, uint32_t k,
+                         const uint8_t* estimate);
 
 // Flips the free normals (fixed[i] == 0; fixed null: all free) for a consistent orientation,
-// as described above. `viewpoint` null: propagation. Returns the number of spanning trees
+// as described above, over the graph of the first k of `row` neighbors per point. `viewpoint` null: propagation. Returns the number of spanning trees
 // (connected components of the k-NN graph), 0 with a viewpoint.
 uint64_t orientNormals(float* normals, const float* positions, size_t count,
-                       const uint32_t* neighbors, uint32_t k, const uint8_t* fixed,
-                       const float* viewpoint);
+                       const uint32_t* neighbors, uint32_t row, uint32_t k,
+                       const uint8_t* fixed, const float* viewpoint);
 
 }  // namespace fas
