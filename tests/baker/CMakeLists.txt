@@ -1,3 +1,4 @@
 fas_add_test(test_baker
-  SOURCES test_version.cpp test_cut.cpp
+  SOURCES test_version.cpp test_cut.cpp test_neighbors.cpp test_cost.cpp test_representative.cpp
+          test_simplify.cpp test_hierarchy_invariants.cpp
   LIBS fas::baker)

@@ -1,0 +1,91 @@
+#pragma once
+// Feature adaptive surfel set simplification (the paper, Sections 2-5): iterative collapse of
+// local neighborhoods ordered by the cost of Eq. 1, recorded as the full collapse forest
+// (fas::SurfelHierarchy, see fas/data/hierarchy.h for the numbering contract).
+//
+//   build exact neighbor lists B_i (Section 3), cost h_i for each (Section 4), heap H
+//   repeat until H holds no neighborhood with a live member besides its owner (paper-notes 9):
+//     pop the cheapest B_i; skip it if stale (owner removed / list rebuilt since)
+//     members = s_i + the *live* surfels listed in B_i (virtual copies cannot be removed again)
+//     new node s = representative(members) (Section 5.1); children of s = members
+//     B(s) = union of the members' lists - members, live entries only (Section 5.2); when that
+//       is empty, B(s) is rebuilt from the current set (exact spatial query)
+//     every surviving B_k that listed a member (found through reverse links) loses one live
+//       member; when none is left (all virtual) B_k is rebuilt from the current set, re-costed
+//       and re-queued; a rebuilt B_k without neighbors leaves the heap for good (paper-notes 10)
+//   when H runs empty, every live surfel is checked once more against the current set, so the
+//   final roots are pairwise non-overlapping (isolated surfels stay roots).
+//
+// Deterministic: identical output for identical input and options, for any thread count.
+
+#include <cstddef>
+#include <cstdint>
+
+#include "fas/baker/context.h"
+#include "fas/baker/cost.h"
+#include "fas/data/hierarchy.h"
+#include "fas/data/surfels.h"
+
+namespace fas {
+
+enum class CollapseOrder : uint8_t {
+  Cost,    // the paper's FAS: cheapest neighborhood first (ties: lower node index)
+  Random,  // the paper's RAND baseline: same machinery, seeded random order
+};
+
+struct SimplifyConfig {
+  // [Limit] [0, 1]. Geometry (1) versus color (0) fidelity of Eq. 1. Ignored for the Robust
+  // cost of geometry-only inputs (SurfelCloud::has_color == false).
+  float alpha = 0.5f;
+  // [Limit] any. Seed of the Eq. 9 sampling and of the Random order.
+  uint64_t seed = 1;
+  CollapseOrder order = CollapseOrder::Cost;
+  // Robust (default, see cost.h) or Literal (Eq. 1-6 as printed, paper-notes 1-3).
+  CostVariant cost = CostVariant::Robust;
+  // [Limit] bool. true: the radius of Eq. 8 as printed (adds the minor semi-axis of a tilted
+  // member); false (default): the covering radius (adds r_j). paper-notes 4.
+  bool literal_radius = false;
+  // [Limit] bool. true (default): a popped neighborhood holding virtual members is re-costed
+  // over its live members and re-queued if it became dearer (a lazy check, as in edge-collapse
+  // simplifiers); false: collapse at the stale cost, as the paper does.
+  bool refresh_stale_costs = true;
+  // [Limit] bool. true (default): representative color by Eq. 9; false: area-weighted mean.
+  bool visibility_color = true;
+  // [Limit] >= 0. Worker threads for the neighbor search and the initial costs; 0 = hardware
+  // concurrency. The output is identical for any value.
+  uint32_t threads = 0;
+};
+
+SimplifyConfig defaultSimplifyConfig();
+// Everything as printed in the paper: Literal cost, Eq. 8 radius, stale costs.
+SimplifyConfig literalSimplifyConfig();
+
+struct SimplifyStats {
+  double seconds_neighbors = 0.0;      // [Units] s, initial neighbor search
+  double seconds_initial_costs = 0.0;  // [Units] s, initial costs + heap
+  double seconds_collapse = 0.0;       // [Units] s, collapse loop
+  uint64_t collapses = 0;
+  uint64_t stale_pops = 0;             // heap entries skipped (owner gone or list rebuilt)
+  uint64_t cost_refreshes = 0;         // re-queued after a re-cost (refresh_stale_costs)
+  uint64_t collapses_with_virtual = 0; // collapsed neighborhoods that still listed virtual members
+  uint64_t removed_members = 0;        // live surfels replaced, over all collapses
+  uint64_t virtual_rebuilds = 0;       // B_k rebuilt because all its members became virtual
+  uint64_t isolated_rebuilds = 0;      // ... of which found no neighbor (left the heap)
+  uint64_t union_empty = 0;            // new surfels whose union-rule neighborhood had no live member
+  uint64_t final_pass_requeues = 0;    // surfels re-queued by the final overlap check
+  uint64_t degenerate_fits = 0;        // plane fits that used the fallback normal
+  uint64_t eq9_samples = 0;
+  uint64_t eq9_hits = 0;
+  uint64_t zero_cost_remerges = 0;     // collapses at cost 0 that merged a representative again
+  uint64_t roots = 0;                  // live surfels at the end
+  float color_normalizer = 0.f;        // Eq. 5 normalizer used [OKLab units]
+  size_t peak_working_bytes = 0;       // the simplifier's own structures at their peak
+  size_t hierarchy_bytes = 0;          // the output hierarchy
+};
+
+// Simplifies `input` all the way (every level is a cut of the forest written to `out`).
+// `input` must have unit normals and radii > 0. context: progress "simplify"; may be null.
+void simplify(SurfelHierarchy& out, const SurfelCloud& input, const SimplifyConfig& config,
+              const Context* context = nullptr, SimplifyStats* stats = nullptr);
+
+}  // namespace fas

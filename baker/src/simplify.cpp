@@ -1,0 +1,524 @@
+// Feature adaptive surfel set simplification: the collapse loop of Sections 2 and 5.2 (see
+// simplify.h for the pseudocode), recorded as a SurfelHierarchy.
+//
+// Data layout (flat arrays, no per-surfel containers):
+//   - node attributes live directly in out.surfels (reserved for the worst case 2N - 1 nodes,
+//     so pointers stay valid); OKLab colors for the cost in a parallel array;
+//   - neighbor lists: the initial CSR (symmetric) followed by an append-only pool holding the
+//     lists of representatives and of rebuilt neighborhoods, compacted when half of it is garbage;
+//   - reverse links "who lists me": for an input surfel, its own initial list (the initial
+//     relation is symmetric, and a B_k that was rebuilt no longer needs to hear about members
+//     that were already dead when it was rebuilt), plus a free-listed chain of entries for every
+//     list created later;
+//   - heap of (cost, node, version) with lazy deletion: a node's version changes when its list
+//     is rebuilt, so older entries are recognized as stale when popped.
+//
+// Decisions on the paper's open points (paper-notes 8-10) are commented where they act.
+
+#include "fas/baker/simplify.h"
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+#include <cmath>
+#include <thread>
+#include <vector>
+
+#include "fas/baker/neighbors.h"
+#include "fas/baker/representative.h"
+
+namespace fas {
+
+SimplifyConfig defaultSimplifyConfig() { return SimplifyConfig{}; }
+
+SimplifyConfig literalSimplifyConfig() {
+  SimplifyConfig c;
+  c.cost = CostVariant::Literal;
+  c.literal_radius = true;
+  c.refresh_stale_costs = false;
+  return c;
+}
+
+namespace {
+
+constexpr uint32_t kNone = 0xffffffffu;
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+struct HeapEntry {
+  float key;
+  uint32_t node;
+  uint32_t version;
+};
+// std heap is a max-heap: "less" means "popped later". Cheapest first, ties by lower node index.
+struct HeapLater {
+  bool operator()(const HeapEntry& a, const HeapEntry& b) const {
+    if (a.key != b.key) return a.key > b.key;
+    if (a.node != b.node) return a.node > b.node;
+    return a.version > b.version;
+  }
+};
+
+template <class T>
+size_t bytesOf(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
+class Simplifier {
+ public:
+  Simplifier(SurfelHierarchy& out, const SurfelCloud& input, const SimplifyConfig& config, const Context* context,
+             SimplifyStats& stats)
+      : out_(out), in_(input), cfg_(config), ctx_(context), st_(stats) {}
+
+  void run();
+
+ private:
+  SurfelArrays arrays() const {
+    return {out_.surfels.positions.data(), out_.surfels.normals.data(), out_.surfels.radii.data(),
+            out_.surfels.colors.data()};
+  }
+  const uint32_t* listOf(uint32_t n) const { return lists_.data() + list_begin_[n]; }
+  float costOf(const std::vector<uint32_t>& members) const;
+  float keyFor(uint32_t node, float cost);
+  void push(uint32_t node, float cost) {
+    heap_.push_back({keyFor(node, cost), node, version_[node]});
+    std::push_heap(heap_.begin(), heap_.end(), HeapLater());
+  }
+  // Gathers node n and the live members of its list.
+  void gatherLive(std::vector<uint32_t>& members, uint32_t n) const;
+  // Replaces n's list with `list` (ascending), adds reverse links, re-queues n if non-empty.
+  void setList(uint32_t n, const std::vector<uint32_t>& list);
+  void addReverse(uint32_t member, uint32_t owner);
+  void rebuildFromGrid(uint32_t n);
+  void collapse(uint32_t i);
+  void maybeCompact();
+  void notePeak();
+
+  SurfelHierarchy& out_;
+  const SurfelCloud& in_;
+  const SimplifyConfig& cfg_;
+  const Context* ctx_;
+  SimplifyStats& st_;
+
+  uint32_t n0_ = 0;           // input count
+  uint64_t initial_edges_ = 0;
+  float color_norm_ = 0.f;
+  bool has_color_ = true;
+
+  std::vector<float> lab_;    // OKLab color per node (empty when !has_color)
+  std::vector<uint8_t> alive_;
+  std::vector<uint32_t> version_;
+  std::vector<uint32_t> mark_;        // per node: stamp of the collapse that touches it
+  std::vector<uint64_t> list_begin_;  // per node: into lists_
+  std::vector<uint32_t> list_size_;
+  std::vector<uint32_t> list_live_;   // live members in the list (virtual ones excluded)
+  std::vector<uint32_t> cost_live_;   // list_live_ when the cost in the heap was computed
+  std::vector<uint64_t> initial_offset_;  // CSR offsets of the initial lists (reverse links)
+  std::vector<uint32_t> lists_;       // initial CSR, then the append-only pool
+  uint64_t pool_live_ = 0;            // entries of the pool still referenced
+  std::vector<uint32_t> rev_head_;    // per node: chain of owners that listed it (beyond the CSR)
+  std::vector<uint32_t> rev_owner_, rev_next_;
+  uint32_t rev_free_ = kNone;
+  std::vector<HeapEntry> heap_;
+  SpatialHash grid_;
+  uint64_t rng_ = 0;                  // Random order keys
+  uint32_t stamp_ = 0;
+
+  std::vector<uint32_t> members_, cost_members_, list_, scratch_, rebuild_;
+};
+
+float Simplifier::costOf(const std::vector<uint32_t>& members) const {
+  const MemberView view{members.data(), members.size(), out_.surfels.radii.data(), out_.surfels.normals.data(),
+                        has_color_ ? lab_.data() : nullptr};
+  return combineCost(costTerms(view, color_norm_), cfg_.alpha, cfg_.cost, has_color_);
+}
+
+float Simplifier::keyFor(uint32_t, float cost) {
+  if (cfg_.order == CollapseOrder::Random) return float(splitMix64(rng_) >> 40) * (1.f / 16777216.f);
+  return cost;
+}
+
+void Simplifier::gatherLive(std::vector<uint32_t>& members, uint32_t n) const {
+  members.clear();
+  members.push_back(n);
+  const uint32_t* l = listOf(n);
+  for (uint32_t k = 0; k < list_size_[n]; ++k)
+    if (alive_[l[k]]) members.push_back(l[k]);
+}
+
+void Simplifier::addReverse(uint32_t member, uint32_t owner) {
+  uint32_t e;
+  if (rev_free_ != kNone) {
+    e = rev_free_;
+    rev_free_ = rev_next_[e];
+    rev_owner_[e] = owner;
+  } else {
+    e = static_cast<uint32_t>(rev_owner_.size());
+    rev_owner_.push_back(owner);
+    rev_next_.push_back(kNone);
+  }
+  rev_next_[e] = rev_head_[member];
+  rev_head_[member] = e;
+}
+
+void Simplifier::setList(uint32_t n, const std::vector<uint32_t>& list) {
+  if (list_begin_[n] >= initial_edges_) pool_live_ -= list_size_[n];
+  list_begin_[n] = lists_.size();
+  list_size_[n] = static_cast<uint32_t>(list.size());
+  list_live_[n] = static_cast<uint32_t>(list.size());
+  lists_.insert(lists_.end(), list.begin(), list.end());
+  pool_live_ += list.size();
+  for (uint32_t m : list) addReverse(m, n);
+  ++version_[n];  // older heap entries of n are stale now
+  if (!list.empty()) {
+    gatherLive(cost_members_, n);
+    cost_live_[n] = list_live_[n];
+    push(n, costOf(cost_members_));
+  }
+}
+
+void Simplifier::rebuildFromGrid(uint32_t n) {
+  list_.clear();
+  grid_.query(list_, scratch_, out_.surfels.positions.data() + 3 * size_t(n), out_.surfels.radii[n], n,
+              out_.surfels.positions.data(), out_.surfels.radii.data());
+  setList(n, list_);
+}
+
+void Simplifier::maybeCompact() {
+  const uint64_t pool = lists_.size() - initial_edges_;
+  if (pool < (uint64_t(1) << 16) || pool < 2 * pool_live_) return;
+  // Copy the live pool lists, in node order, behind the initial CSR.
+  std::vector<uint32_t> fresh;
+  fresh.reserve(initial_edges_ + 2 * pool_live_ + 1024);
+  fresh.insert(fresh.end(), lists_.begin(), lists_.begin() + initial_edges_);
+  const uint32_t nodes = out_.nodeCount();
+  for (uint32_t n = 0; n < nodes; ++n) {
+    if (!alive_[n] || list_begin_[n] < initial_edges_) continue;
+    const uint64_t b = list_begin_[n];
+    list_begin_[n] = fresh.size();
+    fresh.insert(fresh.end(), lists_.begin() + b, lists_.begin() + b + list_size_[n]);
+  }
+  notePeak();
+  lists_.swap(fresh);
+  pool_live_ = lists_.size() - initial_edges_;
+}
+
+void Simplifier::notePeak() {
+  size_t b = bytesOf(lab_) + bytesOf(alive_) + bytesOf(version_) + bytesOf(mark_) + bytesOf(list_begin_) +
+             bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(cost_live_) + bytesOf(initial_offset_) +
+             bytesOf(lists_) + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
+             grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(scratch_) + bytesOf(rebuild_);
+  // The pool being compacted exists twice for a moment.
+  if (lists_.size() > initial_edges_) b += (initial_edges_ + 2 * pool_live_) * 4;
+  st_.peak_working_bytes = std::max(st_.peak_working_bytes, b);
+}
+
+void Simplifier::collapse(uint32_t i) {
+  // paper-notes 8: only the live members of B_i can be removed; the virtual copies are already
+  // represented by other live surfels, so they take no part in the fit either (they would count
+  // their area twice). members_[0] = s_i, then ascending.
+  gatherLive(members_, i);
+  assert(members_.size() >= 2);
+  const uint32_t s = out_.nodeCount();
+  const uint32_t step = s - n0_ + 1;
+  ++stamp_;
+  const uint32_t mark_member = stamp_;
+
+  if (list_live_[i] < list_size_[i]) ++st_.collapses_with_virtual;
+  st_.removed_members += members_.size();
+
+  float p[3], nrm[3], r, c[3];
+  RepresentativeInfo info;
+  RepresentativeOptions ropt;
+  ropt.literal_radius = cfg_.literal_radius;
+  ropt.visibility_color = cfg_.visibility_color && in_.has_color;
+  ropt.seed = cfg_.seed;
+  computeRepresentative(p, nrm, &r, c, &info, arrays(), members_.data(), members_.size(), ropt, step);
+  if (info.degenerate_fit) ++st_.degenerate_fits;
+  st_.eq9_samples += info.eq9_samples;
+  st_.eq9_hits += info.eq9_hits;
+
+  // Append node s (capacity reserved: no reallocation, pointers stay valid).
+  SurfelCloud& sc = out_.surfels;
+  sc.positions.insert(sc.positions.end(), p, p + 3);
+  sc.normals.insert(sc.normals.end(), nrm, nrm + 3);
+  sc.radii.push_back(r);
+  sc.colors.insert(sc.colors.end(), c, c + 3);
+  if (has_color_) {
+    float lab[3];
+    linearRgbToOklab(lab, c);
+    lab_.insert(lab_.end(), lab, lab + 3);
+  }
+  float err = 0.f;
+  for (uint32_t m : members_) {
+    const float d = diskToDiskDistanceBound(sc.positions.data() + 3 * size_t(m), sc.normals.data() + 3 * size_t(m),
+                                            sc.radii[m], p, nrm, r);
+    err = std::max(err, std::nextafter(out_.error[m] + d, INFINITY));
+  }
+  out_.parent.push_back(kNoParent);
+  out_.error.push_back(err);
+  for (uint32_t m : members_) {
+    out_.parent[m] = s;
+    out_.children.push_back(m);
+  }
+  out_.child_offset.push_back(static_cast<uint32_t>(out_.children.size()));
+  alive_.push_back(1);
+  version_.push_back(0);
+  mark_.push_back(0);
+  list_begin_.push_back(lists_.size());
+  list_size_.push_back(0);
+  list_live_.push_back(0);
+  cost_live_.push_back(0);
+  rev_head_.push_back(kNone);
+
+  for (uint32_t m : members_) {
+    alive_[m] = 0;
+    mark_[m] = mark_member;
+    grid_.erase(m);
+    if (list_begin_[m] >= initial_edges_) pool_live_ -= list_size_[m];
+  }
+
+  // Section 5.2: B = union of the members' B_j minus B_i. Live entries only: a surfel removed
+  // before s existed is represented by a live one, which is either listed too or not a
+  // neighbor of any member.
+  ++stamp_;
+  const uint32_t mark_listed = stamp_;
+  list_.clear();
+  for (uint32_t m : members_) {
+    const uint32_t* l = listOf(m);
+    for (uint32_t k = 0; k < list_size_[m]; ++k) {
+      const uint32_t j = l[k];
+      if (alive_[j] && mark_[j] != mark_member && mark_[j] != mark_listed) {
+        mark_[j] = mark_listed;
+        list_.push_back(j);
+      }
+    }
+  }
+  std::sort(list_.begin(), list_.end());
+  grid_.insert(s, sc.positions.data(), sc.radii.data());
+  if (list_.empty()) {
+    // paper-notes "Observed effects": the union rule can leave the new surfel without a live
+    // neighbor although it overlaps some; rebuild from the current set as for an all-virtual B_k.
+    ++st_.union_empty;
+    rebuildFromGrid(s);
+  } else {
+    setList(s, list_);
+  }
+
+  // Reverse links: every live B_k that listed a member loses a live member.
+  rebuild_.clear();
+  auto lose = [&](uint32_t k) {
+    if (!alive_[k] || mark_[k] == mark_member || k == s) return;
+    assert(list_live_[k] > 0);
+    if (--list_live_[k] == 0) rebuild_.push_back(k);
+  };
+  for (uint32_t m : members_) {
+    if (m < n0_)
+      for (uint64_t e = initial_offset_[m]; e < initial_offset_[m + 1]; ++e) lose(lists_[e]);
+    uint32_t e = rev_head_[m];
+    while (e != kNone) {
+      const uint32_t nx = rev_next_[e];
+      lose(rev_owner_[e]);
+      rev_next_[e] = rev_free_;  // m is gone for good: recycle its chain
+      rev_free_ = e;
+      e = nx;
+    }
+    rev_head_[m] = kNone;
+  }
+  // Section 5.2: only a B_k whose members all became virtual is rebuilt from the current set.
+  std::sort(rebuild_.begin(), rebuild_.end());
+  for (uint32_t k : rebuild_) {
+    ++st_.virtual_rebuilds;
+    rebuildFromGrid(k);
+    if (list_size_[k] == 0) ++st_.isolated_rebuilds;  // paper-notes 10: leaves the heap for good
+  }
+  ++st_.collapses;
+  maybeCompact();
+}
+
+void Simplifier::run() {
+  const auto t0 = Clock::now();
+  n0_ = static_cast<uint32_t>(in_.size());
+  assert(in_.size() < kNoParent / 2);
+  has_color_ = in_.has_color;
+  const size_t cap = n0_ == 0 ? 0 : 2 * size_t(n0_) - 1;  // every collapse removes >= 2, adds 1
+
+  out_ = SurfelHierarchy{};
+  out_.leaf_count = n0_;
+  out_.surfels.has_color = in_.has_color;
+  out_.surfels.reserve(cap);
+  out_.surfels.positions = in_.positions;
+  out_.surfels.normals = in_.normals;
+  out_.surfels.radii = in_.radii;
+  out_.surfels.colors = in_.colors;
+  out_.surfels.reserve(cap);
+  out_.parent.reserve(cap);
+  out_.parent.assign(n0_, kNoParent);
+  out_.error.reserve(cap);
+  out_.error.assign(n0_, 0.f);
+  out_.child_offset.reserve(cap + 1);
+  out_.child_offset.assign(size_t(n0_) + 1, 0);
+  out_.children.reserve(cap);
+  if (n0_ == 0) return;
+
+  if (has_color_) {
+    lab_.reserve(3 * cap);
+    lab_.resize(3 * size_t(n0_));
+    for (size_t i = 0; i < n0_; ++i) linearRgbToOklab(lab_.data() + 3 * i, in_.colors.data() + 3 * i);
+    const float diameter = pointSetDiameter(lab_.data(), n0_);
+    // paper-notes 3: the exact diameter; Robust bounds it below so that color noise on a
+    // near-gray model is not amplified into feature-sized variations. 0 (all colors equal): g = 0.
+    color_norm_ = diameter;
+    if (cfg_.cost == CostVariant::Robust && diameter > 0.f) color_norm_ = std::max(diameter, kMinColorRange);
+  }
+  st_.color_normalizer = color_norm_;
+
+  // Section 3: exact initial neighbor lists (parallel, deterministic).
+  grid_.init(static_cast<uint32_t>(cap), suggestedBaseCell(in_.radii.data(), n0_), n0_);
+  for (uint32_t i = 0; i < n0_; ++i) grid_.insert(i, out_.surfels.positions.data(), out_.surfels.radii.data());
+  {
+    NeighborLists nl;
+    queryAllNeighbors(nl, grid_, out_.surfels.positions.data(), out_.surfels.radii.data(), n0_, cfg_.threads);
+    initial_offset_ = std::move(nl.offset);
+    lists_ = std::move(nl.list);
+  }
+  initial_edges_ = lists_.size();
+  st_.seconds_neighbors = secondsSince(t0);
+  const auto t1 = Clock::now();
+
+  alive_.reserve(cap);
+  alive_.assign(n0_, 1);
+  version_.reserve(cap);
+  version_.assign(n0_, 0);
+  mark_.reserve(cap);
+  mark_.assign(n0_, 0);
+  list_begin_.reserve(cap);
+  list_size_.reserve(cap);
+  list_live_.reserve(cap);
+  cost_live_.reserve(cap);
+  rev_head_.reserve(cap);
+  list_begin_.resize(n0_);
+  list_size_.resize(n0_);
+  for (uint32_t i = 0; i < n0_; ++i) {
+    list_begin_[i] = initial_offset_[i];
+    list_size_[i] = static_cast<uint32_t>(initial_offset_[i + 1] - initial_offset_[i]);
+  }
+  list_live_ = list_size_;
+  list_live_.reserve(cap);
+  cost_live_ = list_size_;
+  cost_live_.reserve(cap);
+  rev_head_.assign(n0_, kNone);
+
+  // Initial costs (parallel: each depends on its own neighborhood only).
+  std::vector<float> cost0(n0_);
+  {
+    const uint32_t workers = std::max<uint32_t>(
+        1, std::min<uint32_t>(resolveThreadCount(cfg_.threads), uint32_t((n0_ + 4095) / 4096)));
+    auto work = [&](uint32_t w) {
+      std::vector<uint32_t> m;
+      const MemberView base{nullptr, 0, out_.surfels.radii.data(), out_.surfels.normals.data(),
+                            has_color_ ? lab_.data() : nullptr};
+      for (size_t i = size_t(n0_) * w / workers, e = size_t(n0_) * (w + 1) / workers; i < e; ++i) {
+        m.clear();
+        m.push_back(static_cast<uint32_t>(i));
+        m.insert(m.end(), lists_.begin() + initial_offset_[i], lists_.begin() + initial_offset_[i + 1]);
+        MemberView v = base;
+        v.members = m.data();
+        v.count = m.size();
+        cost0[i] = combineCost(costTerms(v, color_norm_), cfg_.alpha, cfg_.cost, has_color_);
+      }
+    };
+    if (workers == 1) {
+      work(0);
+    } else {
+      std::vector<std::thread> pool;
+      for (uint32_t w = 0; w < workers; ++w) pool.emplace_back(work, w);
+      for (auto& t : pool) t.join();
+    }
+  }
+  rng_ = cfg_.seed ^ 0x5851f42d4c957f2dull;
+  heap_.reserve(size_t(n0_) + n0_ / 2);
+  for (uint32_t i = 0; i < n0_; ++i)
+    if (list_size_[i] > 0) heap_.push_back({keyFor(i, cost0[i]), i, 0});
+  std::make_heap(heap_.begin(), heap_.end(), HeapLater());
+  std::vector<float>().swap(cost0);
+  st_.seconds_initial_costs = secondsSince(t1);
+  const auto t2 = Clock::now();
+  notePeak();
+
+  uint64_t next_report = 0;
+  const uint64_t report_every = std::max<uint64_t>(1, n0_ / 200);
+  for (;;) {
+    while (!heap_.empty()) {
+      std::pop_heap(heap_.begin(), heap_.end(), HeapLater());
+      const HeapEntry top = heap_.back();
+      heap_.pop_back();
+      const uint32_t i = top.node;
+      if (!alive_[i] || top.version != version_[i] || list_live_[i] == 0) {
+        ++st_.stale_pops;
+        continue;
+      }
+      if (cfg_.refresh_stale_costs && cfg_.order == CollapseOrder::Cost && cost_live_[i] != list_live_[i]) {
+        // Lazy re-cost: the neighborhood lost members since it was costed; collapse it only if
+        // it is still the cheapest.
+        gatherLive(members_, i);
+        cost_live_[i] = list_live_[i];
+        const float cnow = costOf(members_);
+        if (cnow > top.key) {
+          ++st_.cost_refreshes;
+          push(i, cnow);
+          continue;
+        }
+      }
+      if (top.key == 0.f && cfg_.order == CollapseOrder::Cost) {
+        bool has_rep = i >= n0_;
+        const uint32_t* l = listOf(i);
+        for (uint32_t k = 0; k < list_size_[i] && !has_rep; ++k) has_rep = alive_[l[k]] && l[k] >= n0_;
+        if (has_rep) ++st_.zero_cost_remerges;
+      }
+      collapse(i);
+      if ((st_.collapses & 4095) == 0) notePeak();
+      if (ctx_ && st_.collapses >= next_report) {
+        next_report += report_every;
+        ctx_->report("simplify", float(st_.removed_members - st_.collapses) / float(n0_));
+      }
+    }
+    // paper-notes 9: the heap is empty. Check every live surfel against the current set once
+    // more (lazy lists can miss a late overlap); stop when none overlaps another.
+    bool requeued = false;
+    const uint32_t nodes = out_.nodeCount();
+    for (uint32_t n = 0; n < nodes; ++n) {
+      if (!alive_[n]) continue;
+      list_.clear();
+      grid_.query(list_, scratch_, out_.surfels.positions.data() + 3 * size_t(n), out_.surfels.radii[n], n,
+                  out_.surfels.positions.data(), out_.surfels.radii.data());
+      if (!list_.empty()) {
+        ++st_.final_pass_requeues;
+        setList(n, list_);
+        requeued = true;
+      }
+    }
+    if (!requeued) break;
+  }
+  notePeak();
+  for (uint32_t n = 0; n < out_.nodeCount(); ++n) st_.roots += alive_[n];
+  st_.seconds_collapse = secondsSince(t2);
+  st_.hierarchy_bytes = bytesOf(out_.surfels.positions) + bytesOf(out_.surfels.normals) +
+                        bytesOf(out_.surfels.radii) + bytesOf(out_.surfels.colors) + bytesOf(out_.parent) +
+                        bytesOf(out_.error) + bytesOf(out_.child_offset) + bytesOf(out_.children);
+  if (ctx_) ctx_->report("simplify", 1.f);
+}
+
+}  // namespace
+
+void simplify(SurfelHierarchy& out, const SurfelCloud& input, const SimplifyConfig& config, const Context* context,
+              SimplifyStats* stats) {
+  assert(config.alpha >= 0.f && config.alpha <= 1.f);
+  SimplifyStats local;
+  SimplifyStats& st = stats ? *stats : local;
+  st = SimplifyStats{};
+  Simplifier(out, input, config, context, st).run();
+}
+
+}  // namespace fas
