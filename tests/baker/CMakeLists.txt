@@ -1,4 +1,6 @@
 fas_add_test(test_baker
-  SOURCES test_version.cpp test_cut.cpp test_neighbors.cpp test_cost.cpp test_representative.cpp
+  SOURCES test_version.cpp test_cut.cpp test_surfelize.cpp test_texture.cpp
+          test_neighbors.cpp test_cost.cpp test_representative.cpp
           test_simplify.cpp test_hierarchy_invariants.cpp
   LIBS fas::baker)
+target_sources(test_baker PRIVATE test_metrics.cpp test_render.cpp test_baselines.cpp)
