@@ -1,6 +1,12 @@
 fas_add_test(test_baker
-  SOURCES test_version.cpp test_cut.cpp test_surfelize.cpp test_texture.cpp test_knn.cpp test_normals.cpp test_radii.cpp
+  SOURCES test_version.cpp test_cut.cpp
   LIBS fas::baker)
+# Surfelization and estimation.
+target_sources(test_baker PRIVATE test_surfelize.cpp test_texture.cpp test_knn.cpp test_normals.cpp test_radii.cpp)
+# The simplifier and its hierarchy.
+target_sources(test_baker PRIVATE test_neighbors.cpp test_cost.cpp test_representative.cpp
+                                  test_simplify.cpp test_hierarchy_invariants.cpp)
+# Quality metrics, renderer, baselines.
 target_sources(test_baker PRIVATE test_metrics.cpp test_render.cpp test_baselines.cpp)
-# Real-model surfelization checks read their input with the PLY reader.
+# Real-model checks read their input with the PLY reader.
 target_link_libraries(test_baker PRIVATE fas::formats)
