@@ -15,6 +15,7 @@ add_library(fas::baker ALIAS fas_baker)
 target_sources(fas_baker PRIVATE
   src/version.cpp
   src/cut.cpp
+  src/bake.cpp
 )
 target_include_directories(fas_baker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

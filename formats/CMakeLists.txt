@@ -6,6 +6,8 @@ add_library(fas::formats ALIAS fas_formats)
 target_sources(fas_formats PRIVATE
   src/io.cpp
   src/model_reader.cpp
+  src/asset_writer.cpp
+  src/asset_reader.cpp
 )
 target_include_directories(fas_formats PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

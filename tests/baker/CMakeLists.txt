@@ -1,3 +1,3 @@
 fas_add_test(test_baker
-  SOURCES test_version.cpp test_cut.cpp
+  SOURCES test_version.cpp test_cut.cpp test_bake.cpp
   LIBS fas::baker)

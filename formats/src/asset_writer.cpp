@@ -1,0 +1,399 @@
+// glTF 2.0 / GLB writer for baked assets (docs/format.md describes every byte). The JSON is
+// built with nlohmann::ordered_json, so keys come out in insertion order and numbers in the
+// library's shortest round-trip form: the same asset always gives the same bytes.
+#include "fas/formats/asset_writer.h"
+
+#include <meshoptimizer.h>
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "fas/runtime/hierarchy.h"
+
+namespace fas {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+constexpr int kFloat = 5126, kUnsignedInt = 5125, kShort = 5122, kUnsignedShort = 5123;
+constexpr int kArrayBuffer = 34962;
+
+// Float -> double for JSON: exact, so a reader gets the same float back.
+double num(float v) { return double(v); }
+
+struct BinBuilder {
+  bool compress = false;
+  std::vector<uint8_t> bin;      // buffer 0: the bytes in the file
+  size_t fallback_bytes = 0;     // buffer 1 (compress only): the decoded layout, no data
+  Json views = Json::array();
+  Json accessors = Json::array();
+
+  static void align(std::vector<uint8_t>& v) { v.resize((v.size() + 3) & ~size_t(3), 0); }
+
+  // One bufferView of `count` elements of `stride` bytes. Vertex views get byteStride + target.
+  int addView(const void* data, size_t count, size_t stride, bool vertex, const char* filter = nullptr) {
+    Json view = Json::object();
+    const size_t bytes = count * stride;
+    if (!compress) {
+      align(bin);
+      view["buffer"] = 0;
+      view["byteOffset"] = bin.size();
+      view["byteLength"] = bytes;
+      if (vertex) view["byteStride"] = stride;
+      if (vertex) view["target"] = kArrayBuffer;
+      const uint8_t* p = static_cast<const uint8_t*>(data);
+      bin.insert(bin.end(), p, p + bytes);
+    } else {
+      fallback_bytes = (fallback_bytes + 3) & ~size_t(3);
+      view["buffer"] = 1;
+      view["byteOffset"] = fallback_bytes;
+      view["byteLength"] = bytes;
+      view["byteStride"] = stride;  // required by EXT_meshopt_compression mode ATTRIBUTES
+      if (vertex) view["target"] = kArrayBuffer;
+      fallback_bytes += bytes;
+      std::vector<uint8_t> encoded(meshopt_encodeVertexBufferBound(count, stride));
+      encoded.resize(meshopt_encodeVertexBuffer(encoded.data(), encoded.size(), data, count, stride));
+      align(bin);
+      Json ext = Json::object();
+      ext["buffer"] = 0;
+      ext["byteOffset"] = bin.size();
+      ext["byteLength"] = encoded.size();
+      ext["byteStride"] = stride;
+      ext["count"] = count;
+      ext["mode"] = "ATTRIBUTES";
+      if (filter) ext["filter"] = filter;
+      view["extensions"]["EXT_meshopt_compression"] = ext;
+      bin.insert(bin.end(), encoded.begin(), encoded.end());
+    }
+    views.push_back(view);
+    return int(views.size()) - 1;
+  }
+
+  int addAccessor(int view, int component_type, bool normalized, const char* type, size_t count,
+                  const Json& min = Json(), const Json& max = Json()) {
+    Json a = Json::object();
+    a["bufferView"] = view;
+    a["componentType"] = component_type;
+    if (normalized) a["normalized"] = true;
+    a["count"] = count;
+    a["type"] = type;
+    if (!min.is_null()) a["min"] = min;
+    if (!max.is_null()) a["max"] = max;
+    accessors.push_back(a);
+    return int(accessors.size()) - 1;
+  }
+};
+
+// Unit normal as written: renormalized in double; a zero or non-finite normal becomes +z so
+// that NORMAL is unit length everywhere, as glTF requires.
+void unitNormal(float out[3], const float* n) {
+  const double x = n[0], y = n[1], z = n[2];
+  const double len = std::sqrt(x * x + y * y + z * z);
+  if (!(len > 1e-30) || !std::isfinite(len)) {
+    out[0] = 0.f, out[1] = 0.f, out[2] = 1.f;
+    return;
+  }
+  out[0] = float(x / len), out[1] = float(y / len), out[2] = float(z / len);
+}
+
+float clamp01(float v) { return v > 0.f ? (v < 1.f ? v : 1.f) : 0.f; }
+
+// Quantization grid shared by every level (KHR_mesh_quantization): q = round((p - center) / step),
+// |q| <= 32767; the LOD nodes carry translation = center, scale = step.
+struct Grid {
+  float center[3] = {0.f, 0.f, 0.f};
+  float step = 1.f;
+};
+
+Grid makeGrid(const SurfelCloud& pool) {
+  Grid g;
+  const size_t n = pool.size();
+  if (n == 0) return g;
+  float lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = pool.positions[a];
+  for (size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], pool.positions[3 * i + a]);
+      hi[a] = std::max(hi[a], pool.positions[3 * i + a]);
+    }
+  double extent = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    g.center[a] = float(0.5 * (double(lo[a]) + double(hi[a])));
+    extent = std::max(extent, double(hi[a]) - double(lo[a]));
+  }
+  // 65532 rather than 65534 steps leaves room for the float rounding of center and step.
+  g.step = extent > 0.0 ? float(extent / 65532.0) : 1.f;
+  return g;
+}
+
+// The four vertex attributes of one point set (a level's points or the whole node pool).
+struct Attributes {
+  int position = -1, normal = -1, color = -1, radius = -1;
+};
+
+Attributes addPoints(BinBuilder& b, const SurfelCloud& pool, const uint32_t* nodes, size_t count,
+                     bool quantize, const Grid& grid) {
+  Attributes at;
+  auto node = [&](size_t i) -> size_t {
+    assert(!nodes || nodes[i] < pool.size());
+    return nodes ? nodes[i] : i;
+  };
+  if (!quantize) {
+    std::vector<float> pos(3 * count), nrm(3 * count), col(3 * count), rad(count);
+    float lo[3] = {0.f, 0.f, 0.f}, hi[3] = {0.f, 0.f, 0.f};
+    for (size_t i = 0; i < count; ++i) {
+      const size_t s = node(i);
+      for (int a = 0; a < 3; ++a) {
+        pos[3 * i + a] = pool.positions[3 * s + a];
+        col[3 * i + a] = clamp01(pool.colors[3 * s + a]);
+        lo[a] = i ? std::min(lo[a], pos[3 * i + a]) : pos[3 * i + a];
+        hi[a] = i ? std::max(hi[a], pos[3 * i + a]) : pos[3 * i + a];
+      }
+      unitNormal(&nrm[3 * i], &pool.normals[3 * s]);
+      rad[i] = pool.radii[s];
+    }
+    at.position = b.addAccessor(b.addView(pos.data(), count, 12, true), kFloat, false, "VEC3", count,
+                                Json::array({num(lo[0]), num(lo[1]), num(lo[2])}),
+                                Json::array({num(hi[0]), num(hi[1]), num(hi[2])}));
+    at.normal = b.addAccessor(b.addView(nrm.data(), count, 12, true), kFloat, false, "VEC3", count);
+    at.color = b.addAccessor(b.addView(col.data(), count, 12, true), kFloat, false, "VEC3", count);
+    at.radius = b.addAccessor(b.addView(rad.data(), count, 4, true), kFloat, false, "SCALAR", count);
+    return at;
+  }
+  std::vector<int16_t> pos(4 * count, 0);
+  std::vector<float> nrm4(4 * count, 0.f);
+  std::vector<int16_t> nrm(4 * count, 0);
+  std::vector<uint16_t> col(4 * count, 0);
+  std::vector<float> rad(count);
+  int lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  for (size_t i = 0; i < count; ++i) {
+    const size_t s = node(i);
+    for (int a = 0; a < 3; ++a) {
+      const double q = std::round((double(pool.positions[3 * s + a]) - grid.center[a]) / grid.step);
+      const int qi = int(std::clamp(q, -32767.0, 32767.0));
+      pos[4 * i + a] = int16_t(qi);
+      lo[a] = i ? std::min(lo[a], qi) : qi;
+      hi[a] = i ? std::max(hi[a], qi) : qi;
+      col[4 * i + a] = uint16_t(std::lround(clamp01(pool.colors[3 * s + a]) * 65535.f));
+    }
+    unitNormal(&nrm4[4 * i], &pool.normals[3 * s]);
+    rad[i] = pool.radii[s];
+  }
+  // 12 of 16 bits: under 0.05 degrees of error, and the unused low bits compress away.
+  if (count) meshopt_encodeFilterOct(nrm.data(), count, 8, 12, nrm4.data());
+  at.position = b.addAccessor(b.addView(pos.data(), count, 8, true), kShort, false, "VEC3", count,
+                              Json::array({lo[0], lo[1], lo[2]}), Json::array({hi[0], hi[1], hi[2]}));
+  at.normal = b.addAccessor(b.addView(nrm.data(), count, 8, true, "OCTAHEDRAL"), kShort, true, "VEC3", count);
+  at.color = b.addAccessor(b.addView(col.data(), count, 8, true), kUnsignedShort, true, "VEC3", count);
+  at.radius = b.addAccessor(b.addView(rad.data(), count, 4, true), kFloat, false, "SCALAR", count);
+  return at;
+}
+
+Json attributeObject(const Attributes& at) {
+  Json j = Json::object();
+  j["POSITION"] = at.position;
+  j["NORMAL"] = at.normal;
+  j["COLOR_0"] = at.color;
+  j["_RADIUS"] = at.radius;
+  return j;
+}
+
+int addScalars(BinBuilder& b, const std::vector<uint32_t>& v) {
+  return b.addAccessor(b.addView(v.data(), v.size(), 4, false), kUnsignedInt, false, "SCALAR", v.size());
+}
+
+}  // namespace
+
+void buildGltf(std::string& out_json, std::vector<uint8_t>& out_bin, const BakedAsset& asset,
+               const AssetWriteOptions& options, const std::string& bin_uri) {
+  BinBuilder b;
+  b.compress = options.compress;
+  const size_t level_count = asset.levels.size();
+  const Grid grid = makeGrid(asset.pool);
+
+  Json meshes = Json::array(), nodes = Json::array();
+  std::vector<Json> level_extras(level_count);
+  for (size_t l = 0; l < level_count; ++l) {
+    const BakedLevel& level = asset.levels[l];
+    const Attributes at = addPoints(b, asset.pool, level.nodes.data(), level.nodes.size(), options.compress, grid);
+    Json extras = Json::object();
+    extras["fas_geometric_error"] = num(level.geometric_error);
+    extras["fas_ratio"] = level.ratio;
+    extras["fas_count"] = level.nodes.size();
+    level_extras[l] = extras;
+
+    Json prim = Json::object();
+    prim["attributes"] = attributeObject(at);
+    prim["mode"] = 0;
+    Json mesh = Json::object();
+    mesh["name"] = "LOD" + std::to_string(l);
+    mesh["primitives"] = Json::array({prim});
+    mesh["extras"] = extras;
+    meshes.push_back(mesh);
+
+    Json node = Json::object();
+    node["name"] = "LOD" + std::to_string(l);
+    node["mesh"] = l;
+    if (options.compress) {
+      node["translation"] = Json::array({num(grid.center[0]), num(grid.center[1]), num(grid.center[2])});
+      node["scale"] = Json::array({num(grid.step), num(grid.step), num(grid.step)});
+    }
+    nodes.push_back(node);
+  }
+  if (level_count > 1) {
+    Json ids = Json::array();
+    Json coverage = Json::array();
+    for (size_t l = 1; l < level_count; ++l) ids.push_back(l);
+    for (size_t l = 0; l < level_count; ++l) coverage.push_back(num(asset.levels[l].screen_coverage));
+    nodes[0]["extensions"]["MSFT_lod"]["ids"] = ids;
+    Json extras = Json::object();
+    extras["MSFT_screencoverage"] = coverage;
+    for (auto& [k, v] : level_extras[0].items()) extras[k] = v;
+    level_extras[0] = extras;
+  }
+  for (size_t l = 0; l < level_count; ++l) nodes[l]["extras"] = level_extras[l];
+
+  // The hierarchy: node pool surfels (lossless floats), links, errors, bounds, level cuts.
+  Json h = Json::object();
+  h["version"] = rt::kHierarchyVersion;
+  h["nodeCount"] = asset.parent.size();
+  h["leafCount"] = asset.leaf_count;
+  h["rootCount"] = asset.root_count;
+  h["attributes"] = attributeObject(addPoints(b, asset.pool, nullptr, asset.pool.size(), false, grid));
+  h["parent"] = addScalars(b, asset.parent);
+  h["firstChild"] = addScalars(b, asset.first_child);
+  h["childCount"] = addScalars(b, asset.child_count);
+  h["step"] = addScalars(b, asset.step);
+  h["error"] = b.addAccessor(b.addView(asset.error.data(), asset.error.size(), 4, false), kFloat, false,
+                             "SCALAR", asset.error.size());
+  h["bounds"] = b.addAccessor(b.addView(asset.bounds.data(), asset.bounds.size() / 4, 16, false), kFloat,
+                              false, "VEC4", asset.bounds.size() / 4);
+  Json levels = Json::array();
+  for (size_t l = 0; l < level_count; ++l) {
+    const BakedLevel& level = asset.levels[l];
+    Json j = Json::object();
+    j["node"] = l;
+    j["nodes"] = addScalars(b, level.nodes);
+    j["count"] = level.nodes.size();
+    j["ratio"] = level.ratio;
+    j["geometricError"] = num(level.geometric_error);
+    j["screenCoverage"] = num(level.screen_coverage);
+    levels.push_back(j);
+  }
+  h["levels"] = levels;
+  BinBuilder::align(b.bin);
+
+  Json doc = Json::object();
+  Json asset_info = Json::object();
+  asset_info["version"] = "2.0";
+  asset_info["generator"] = options.generator.empty() ? asset.generator : options.generator;
+  doc["asset"] = asset_info;
+  Json used = Json::array({"FAS_surfel_hierarchy"});
+  if (level_count > 1) used.push_back("MSFT_lod");
+  if (options.compress) {
+    used.push_back("EXT_meshopt_compression");
+    used.push_back("KHR_mesh_quantization");
+    doc["extensionsUsed"] = used;
+    doc["extensionsRequired"] = Json::array({"EXT_meshopt_compression", "KHR_mesh_quantization"});
+  } else {
+    doc["extensionsUsed"] = used;
+  }
+  doc["extensions"]["FAS_surfel_hierarchy"] = h;
+  doc["scene"] = 0;
+  doc["scenes"] = Json::array({Json::object({{"nodes", Json::array({0})}})});
+  doc["nodes"] = nodes;
+  doc["meshes"] = meshes;
+  doc["accessors"] = b.accessors;
+  doc["bufferViews"] = b.views;
+  Json buffers = Json::array();
+  Json buffer0 = Json::object();
+  if (!bin_uri.empty()) buffer0["uri"] = bin_uri;
+  buffer0["byteLength"] = b.bin.size();
+  buffers.push_back(buffer0);
+  if (options.compress) {
+    // The decoded layout; no data: the extension is required, so no fallback is stored.
+    Json fallback = Json::object();
+    fallback["byteLength"] = std::max<size_t>(4, (b.fallback_bytes + 3) & ~size_t(3));
+    fallback["extensions"]["EXT_meshopt_compression"]["fallback"] = true;
+    buffers.push_back(fallback);
+  }
+  doc["buffers"] = buffers;
+
+  out_json = doc.dump(bin_uri.empty() ? -1 : 1, ' ', false, Json::error_handler_t::replace);
+  out_bin = std::move(b.bin);
+}
+
+void writeGlbToMemory(std::vector<uint8_t>& out, const BakedAsset& asset, const AssetWriteOptions& options) {
+  std::string json;
+  std::vector<uint8_t> bin;
+  buildGltf(json, bin, asset, options, "");
+  json.resize((json.size() + 3) & ~size_t(3), ' ');
+  bin.resize((bin.size() + 3) & ~size_t(3), 0);
+  const uint32_t total = uint32_t(12 + 8 + json.size() + 8 + bin.size());
+  out.clear();
+  out.reserve(total);
+  auto u32 = [&](uint32_t v) {
+    for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));
+  };
+  u32(0x46546C67u);  // "glTF"
+  u32(2);
+  u32(total);
+  u32(uint32_t(json.size()));
+  u32(0x4E4F534Au);  // "JSON"
+  out.insert(out.end(), json.begin(), json.end());
+  u32(uint32_t(bin.size()));
+  u32(0x004E4942u);  // "BIN\0"
+  out.insert(out.end(), bin.begin(), bin.end());
+}
+
+namespace {
+
+// "dir/name.gltf" -> "dir/name"; "name" part alone -> "name".
+std::string stem(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  const size_t dot = path.find_last_of('.');
+  return dot == std::string::npos || (slash != std::string::npos && dot < slash) ? path : path.substr(0, dot);
+}
+
+std::string baseName(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+}  // namespace
+
+bool buildAssetFiles(std::vector<OutputFile>& out, const BakedAsset& asset, const std::string& path,
+                     const AssetWriteOptions& options, std::string& error) {
+  out.clear();
+  const std::string ext = fileExtension(path);
+  if (ext == ".glb") {
+    out.push_back({path, {}});
+    writeGlbToMemory(out.back().bytes, asset, options);
+  } else if (ext == ".gltf") {
+    const std::string bin_path = stem(path) + ".bin";
+    std::string json;
+    std::vector<uint8_t> bin;
+    buildGltf(json, bin, asset, options, baseName(bin_path));
+    json.push_back('\n');
+    out.push_back({path, std::vector<uint8_t>(json.begin(), json.end())});
+    out.push_back({bin_path, std::move(bin)});
+  } else {
+    error = path + ": unsupported output format \"" + ext + "\" (use .gltf, .glb or .ply)";
+    return false;
+  }
+  return true;
+}
+
+bool writeAsset(const std::string& path, const BakedAsset& asset, const AssetWriteOptions& options,
+                std::string& error) {
+  std::vector<OutputFile> files;
+  if (!buildAssetFiles(files, asset, path, options, error)) return false;
+  return writeFilesAtomic(files, error);
+}
+
+}  // namespace fas

@@ -1,0 +1,166 @@
+#include <catch2/catch.hpp>
+
+#include <tiny_gltf.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "fas/formats/asset_writer.h"
+#include "fas/runtime/hierarchy.h"
+#include "formats/asset_fixture.h"
+
+namespace {
+
+nlohmann::json glbJson(const std::vector<uint8_t>& glb) {
+  uint32_t len;
+  std::memcpy(&len, glb.data() + 12, 4);
+  return nlohmann::json::parse(glb.begin() + 20, glb.begin() + 20 + len);
+}
+
+std::string tempDir() {
+  char tmpl[] = "/tmp/fas_test_asset_writer_XXXXXX";
+  REQUIRE(mkdtemp(tmpl) != nullptr);
+  return tmpl;
+}
+
+}  // namespace
+
+TEST_CASE("writeGlbToMemory") {
+  const fas::BakedAsset a = fas::test::makeTestAsset();
+  std::vector<uint8_t> glb;
+  fas::writeGlbToMemory(glb, a, {});
+
+  SECTION("the GLB header, chunk lengths and padding are consistent") {
+    REQUIRE(glb.size() % 4 == 0);
+    uint32_t magic, version, total, json_len, json_type, bin_len, bin_type;
+    std::memcpy(&magic, glb.data(), 4);
+    std::memcpy(&version, glb.data() + 4, 4);
+    std::memcpy(&total, glb.data() + 8, 4);
+    std::memcpy(&json_len, glb.data() + 12, 4);
+    std::memcpy(&json_type, glb.data() + 16, 4);
+    std::memcpy(&bin_len, glb.data() + 20 + json_len, 4);
+    std::memcpy(&bin_type, glb.data() + 24 + json_len, 4);
+    REQUIRE(magic == 0x46546C67u);
+    REQUIRE(version == 2);
+    REQUIRE(total == glb.size());
+    REQUIRE(json_type == 0x4E4F534Au);
+    REQUIRE(bin_type == 0x004E4942u);
+    REQUIRE(json_len % 4 == 0);
+    REQUIRE(20 + json_len + 8 + bin_len == total);
+  }
+  SECTION("one POINTS mesh per level, LOD0 alone in the scene with MSFT_lod naming the coarser nodes") {
+    const auto j = glbJson(glb);
+    REQUIRE(j["meshes"].size() == 4);
+    REQUIRE(j["scenes"][0]["nodes"] == nlohmann::json::array({0}));
+    for (int l = 0; l < 4; ++l) {
+      REQUIRE(j["nodes"][l]["name"] == "LOD" + std::to_string(l));
+      REQUIRE(j["meshes"][l]["primitives"][0]["mode"] == 0);
+      const auto& attr = j["meshes"][l]["primitives"][0]["attributes"];
+      for (const char* k : {"POSITION", "NORMAL", "COLOR_0", "_RADIUS"}) REQUIRE(attr.contains(k));
+      REQUIRE(j["accessors"][attr["POSITION"].get<int>()].contains("min"));
+      REQUIRE(j["nodes"][l]["extras"]["fas_count"] == a.levels[l].nodes.size());
+      REQUIRE(j["nodes"][l]["extras"]["fas_geometric_error"].get<double>() == double(a.levels[l].geometric_error));
+    }
+    REQUIRE(j["nodes"][0]["extensions"]["MSFT_lod"]["ids"] == nlohmann::json::array({1, 2, 3}));
+    const auto& cov = j["nodes"][0]["extras"]["MSFT_screencoverage"];
+    REQUIRE(cov.size() == 4);
+    for (int l = 0; l < 4; ++l) REQUIRE(cov[l].get<double>() == double(a.levels[l].screen_coverage));
+    const auto used = j["extensionsUsed"];
+    REQUIRE(std::find(used.begin(), used.end(), "MSFT_lod") != used.end());
+    REQUIRE(std::find(used.begin(), used.end(), "FAS_surfel_hierarchy") != used.end());
+    REQUIRE_FALSE(j.contains("extensionsRequired"));
+    REQUIRE(j["extensions"]["FAS_surfel_hierarchy"]["version"] == fas::rt::kHierarchyVersion);
+    REQUIRE(j["asset"]["generator"] == "fas test");
+  }
+  SECTION("the same asset gives the same bytes") {
+    std::vector<uint8_t> again;
+    fas::writeGlbToMemory(again, a, {});
+    REQUIRE(again == glb);
+  }
+  SECTION("compression marks EXT_meshopt_compression and KHR_mesh_quantization required and shrinks the file") {
+    fas::AssetWriteOptions o;
+    o.compress = true;
+    std::vector<uint8_t> small;
+    fas::writeGlbToMemory(small, a, o);
+    const auto j = glbJson(small);
+    REQUIRE(j["extensionsRequired"] == nlohmann::json::array({"EXT_meshopt_compression", "KHR_mesh_quantization"}));
+    REQUIRE(j["buffers"].size() == 2);
+    REQUIRE(j["buffers"][1]["extensions"]["EXT_meshopt_compression"]["fallback"] == true);
+    for (const auto& v : j["bufferViews"]) {
+      REQUIRE(v["extensions"]["EXT_meshopt_compression"]["mode"] == "ATTRIBUTES");
+      REQUIRE(v["byteStride"].get<int>() % 4 == 0);
+    }
+    REQUIRE(small.size() < glb.size());
+    std::vector<uint8_t> again;
+    fas::writeGlbToMemory(again, a, o);
+    REQUIRE(again == small);
+  }
+  SECTION("a single level has no MSFT_lod extension") {
+    const fas::BakedAsset one = fas::test::makeTestAsset(12, 6, 1);
+    std::vector<uint8_t> g;
+    fas::writeGlbToMemory(g, one, {});
+    const auto j = glbJson(g);
+    REQUIRE_FALSE(j["nodes"][0].contains("extensions"));
+    REQUIRE(j["extensionsUsed"] == nlohmann::json::array({"FAS_surfel_hierarchy"}));
+  }
+  SECTION("tinygltf loads the GLB with every level's point count") {
+    tinygltf::TinyGLTF loader;
+    tinygltf::Model model;
+    std::string err, warn;
+    REQUIRE(loader.LoadBinaryFromMemory(&model, &err, &warn, glb.data(), unsigned(glb.size())));
+    REQUIRE(model.meshes.size() == 4);
+    for (size_t l = 0; l < 4; ++l) {
+      const auto& prim = model.meshes[l].primitives[0];
+      REQUIRE(prim.mode == TINYGLTF_MODE_POINTS);
+      const auto& acc = model.accessors[prim.attributes.at("POSITION")];
+      REQUIRE(acc.count == a.levels[l].nodes.size());
+      const auto& nrm = model.accessors[prim.attributes.at("NORMAL")];
+      const auto& view = model.bufferViews[nrm.bufferView];
+      const float* p = reinterpret_cast<const float*>(model.buffers[view.buffer].data.data() + view.byteOffset + nrm.byteOffset);
+      for (size_t i = 0; i < nrm.count; ++i)
+        REQUIRE(std::sqrt(p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2]) ==
+                Approx(1.0).margin(1e-6));
+    }
+  }
+}
+
+TEST_CASE("buildAssetFiles") {
+  const fas::BakedAsset a = fas::test::makeTestAsset();
+  std::vector<fas::OutputFile> files;
+  std::string error;
+  SECTION("a .gltf output is the JSON and a .bin beside it, named by the JSON's buffer uri") {
+    REQUIRE(fas::buildAssetFiles(files, a, "out/model.gltf", {}, error));
+    REQUIRE(files.size() == 2);
+    REQUIRE(files[0].path == "out/model.gltf");
+    REQUIRE(files[1].path == "out/model.bin");
+    const auto j = nlohmann::json::parse(files[0].bytes.begin(), files[0].bytes.end());
+    REQUIRE(j["buffers"][0]["uri"] == "model.bin");
+    REQUIRE(j["buffers"][0]["byteLength"] == files[1].bytes.size());
+  }
+  SECTION("a .glb output is one file") {
+    REQUIRE(fas::buildAssetFiles(files, a, "model.GLB", {}, error));
+    REQUIRE(files.size() == 1);
+  }
+  SECTION("an unknown extension is an error naming the file") {
+    REQUIRE_FALSE(fas::buildAssetFiles(files, a, "model.obj", {}, error));
+    REQUIRE(error.find("model.obj: ") == 0);
+  }
+}
+
+TEST_CASE("writeAsset") {
+  const fas::BakedAsset a = fas::test::makeTestAsset();
+  const std::string dir = tempDir();
+  std::string error;
+  SECTION("a .gltf and its .bin appear together") {
+    REQUIRE(fas::writeAsset(dir + "/m.gltf", a, {}, error));
+    REQUIRE(access((dir + "/m.gltf").c_str(), F_OK) == 0);
+    REQUIRE(access((dir + "/m.bin").c_str(), F_OK) == 0);
+  }
+  SECTION("an output in a missing directory fails and leaves nothing") {
+    REQUIRE_FALSE(fas::writeAsset(dir + "/missing/m.gltf", a, {}, error));
+    REQUIRE(error.find(dir + "/missing/") == 0);
+    REQUIRE(access((dir + "/missing").c_str(), F_OK) != 0);
+  }
+}
