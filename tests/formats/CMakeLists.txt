@@ -1,3 +1,6 @@
 fas_add_test(test_formats
-  SOURCES test_io.cpp test_asset_writer.cpp test_asset_reader.cpp
-  LIBS fas::formats fas::baker TinyGLTF::TinyGLTF PkgConfig::STB)
+  SOURCES test_io.cpp test_ply.cpp test_ply_real.cpp test_gltf_reader.cpp test_obj.cpp
+          test_asset_writer.cpp test_asset_reader.cpp
+  LIBS fas::formats fas::baker TinyGLTF::TinyGLTF)
+target_sources(test_formats PRIVATE test_exr.cpp)
+target_link_libraries(test_formats PRIVATE PkgConfig::STB)
