@@ -382,6 +382,8 @@ bool buildAssetFiles(std::vector<OutputFile>& out, const BakedAsset& asset, cons
     json.push_back('\n');
     out.push_back({path, std::vector<uint8_t>(json.begin(), json.end())});
     out.push_back({bin_path, std::move(bin)});
+  } else if (ext == ".ply") {
+    buildPlyLevelFiles(out, asset, path);
   } else {
     error = path + ": unsupported output format \"" + ext + "\" (use .gltf, .glb or .ply)";
     return false;

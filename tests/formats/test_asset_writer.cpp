@@ -8,6 +8,7 @@
 #include <string>
 
 #include "fas/formats/asset_writer.h"
+#include "fas/formats/ply.h"
 #include "fas/runtime/hierarchy.h"
 #include "formats/asset_fixture.h"
 
@@ -142,6 +143,22 @@ TEST_CASE("buildAssetFiles") {
   SECTION("a .glb output is one file") {
     REQUIRE(fas::buildAssetFiles(files, a, "model.GLB", {}, error));
     REQUIRE(files.size() == 1);
+  }
+  SECTION("a .ply output is one surfel PLY per level, finest first") {
+    REQUIRE(fas::buildAssetFiles(files, a, "dir/model.ply", {}, error));
+    REQUIRE(files.size() == a.levels.size());
+    for (size_t l = 0; l < files.size(); ++l) {
+      REQUIRE(files[l].path == "dir/model_lod" + std::to_string(l) + ".ply");
+      fas::InputModel m;
+      fas::ReadReport rr;
+      std::string e;
+      REQUIRE(fas::readPlyFromMemory(files[l].bytes.data(), files[l].bytes.size(), "x.ply", m, rr, e));
+      REQUIRE(m.vertexCount() == a.levels[l].nodes.size());
+      REQUIRE(m.radii.size() == a.levels[l].nodes.size());
+      const uint32_t first = a.levels[l].nodes[0];
+      REQUIRE(m.positions[0] == a.pool.positions[3 * first]);
+      REQUIRE(m.radii[0] == a.pool.radii[first]);
+    }
   }
   SECTION("an unknown extension is an error naming the file") {
     REQUIRE_FALSE(fas::buildAssetFiles(files, a, "model.obj", {}, error));
