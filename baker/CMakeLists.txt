@@ -27,6 +27,7 @@ target_sources(fas_baker PRIVATE
   src/cost.cpp
   src/representative.cpp
   src/simplify.cpp
+  src/bake.cpp
 )
 target_include_directories(fas_baker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

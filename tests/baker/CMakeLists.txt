@@ -1,6 +1,8 @@
 fas_add_test(test_baker
   SOURCES test_version.cpp test_cut.cpp
   LIBS fas::baker)
+# The baked asset.
+target_sources(test_baker PRIVATE test_bake.cpp)
 # Surfelization and estimation.
 target_sources(test_baker PRIVATE test_surfelize.cpp test_texture.cpp test_knn.cpp test_normals.cpp test_radii.cpp)
 # The simplifier and its hierarchy.
