@@ -5,7 +5,14 @@ add_library(fas_formats STATIC)
 add_library(fas::formats ALIAS fas_formats)
 target_sources(fas_formats PRIVATE
   src/io.cpp
+  src/gltf_reader.cpp
+  src/image.cpp
   src/model_reader.cpp
+  src/ply_reader.cpp
+  src/ply_writer.cpp
+  src/obj_reader.cpp
+  src/exr.cpp
+  src/png_writer.cpp
 )
 target_include_directories(fas_formats PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
