@@ -3,3 +3,10 @@
 add_executable(bench_ply bench_ply.cpp)
 target_link_libraries(bench_ply PRIVATE fas::formats)
 fas_set_warnings(bench_ply)
+
+add_executable(bench_runtime bench_runtime.cpp)
+target_link_libraries(bench_runtime PRIVATE fas::runtime fas::formats fas::baker glm::glm)
+target_include_directories(bench_runtime PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(bench_runtime PRIVATE FAS_DATA_DIR="${FAS_DATA_DIR}")
+target_compile_features(bench_runtime PRIVATE cxx_std_20)
+fas_set_warnings(bench_runtime)

@@ -93,6 +93,10 @@ float fas_projection_scale(float fov_y_radians, float viewport_height_pixels) {
   return projectionScale(fov_y_radians, viewport_height_pixels);
 }
 
+void fas_frustum_planes_from_matrix(float planes[24], const float view_projection[16]) {
+  if (planes && view_projection) frustumPlanesFromMatrix(planes, view_projection);
+}
+
 size_t fas_validate_scratch_bound(uint32_t node_count) { return validateScratchBound(node_count); }
 
 fas_status fas_validate(const fas_hierarchy_view* view, void* scratch, size_t scratch_bytes) {

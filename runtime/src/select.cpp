@@ -377,6 +377,16 @@ float projectionScale(float fov_y_radians, float viewport_height_pixels) {
   return viewport_height_pixels / (2.f * std::tan(0.5f * fov_y_radians));
 }
 
+void frustumPlanesFromMatrix(float planes[24], const float m[16]) {
+  // Row r of the matrix is (m[r], m[4 + r], m[8 + r], m[12 + r]); planes are row3 +- row0/1/2.
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      const float sign = side == 0 ? 1.f : -1.f;
+      float* q = planes + 4 * (2 * axis + side);
+      for (int c = 0; c < 4; ++c) q[c] = m[4 * c + 3] + sign * m[4 * c + axis];
+    }
+}
+
 uint32_t selectCutBound(const HierarchyView& view) { return view.leaf_count; }
 
 size_t selectScratchBound(const HierarchyView& view) {

@@ -61,6 +61,75 @@ inline float syntheticHeight(float x, float y, float amplitude) {
   return amplitude * std::sin(x / 7.f) * std::cos(y / 5.f);
 }
 
+// Interior nodes from their children, bottom-up (children have larger indices than their
+// parent); leaves' bounds (and surfel attributes) must be set. Binary trees only.
+inline void finishBottomUp(SyntheticHierarchy& s, bool with_surfels) {
+  const size_t n = s.parent.size();
+  for (size_t i = n; i-- > 0;) {
+    if (s.child_count[i] == 0) continue;
+    float* b = &s.bounds[4 * i];
+    const uint32_t c0 = s.first_child[i], c1 = c0 + 1;
+    const float* a = &s.bounds[4 * size_t(c0)];
+    const float* e = &s.bounds[4 * size_t(c1)];
+    const double d[3] = {double(e[0]) - a[0], double(e[1]) - a[1], double(e[2]) - a[2]};
+    const double dist = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    double c[3], r;
+    if (dist + e[3] <= a[3]) {
+      c[0] = a[0], c[1] = a[1], c[2] = a[2], r = a[3];
+    } else if (dist + a[3] <= e[3]) {
+      c[0] = e[0], c[1] = e[1], c[2] = e[2], r = e[3];
+    } else {
+      r = 0.5 * (dist + a[3] + e[3]);
+      const double t = (r - a[3]) / dist;
+      for (int k = 0; k < 3; ++k) c[k] = a[k] + d[k] * t;
+    }
+    b[0] = float(c[0]), b[1] = float(c[1]), b[2] = float(c[2]);
+    // Round up so each child's sphere is inside the parent's in float arithmetic too.
+    float rf = float(r * (1.0 + 1e-6)) + 1e-6f;
+    for (const float* ch : {a, e}) {
+      const float dx = ch[0] - b[0], dy = ch[1] - b[1], dz = ch[2] - b[2];
+      rf = std::max(rf, std::sqrt(dx * dx + dy * dy + dz * dz) + ch[3]);
+    }
+    b[3] = rf;
+    s.error[i] = kErrorScale * rf;
+    s.step[i] = uint32_t(n - i);
+    if (with_surfels) {
+      for (int k = 0; k < 3; ++k) {
+        s.positions[3 * i + k] = 0.5f * (s.positions[3 * c0 + k] + s.positions[3 * c1 + k]);
+        s.normals[3 * i + k] = s.normals[3 * c0 + k] + s.normals[3 * c1 + k];
+        s.colors[3 * i + k] = 0.5f * (s.colors[3 * c0 + k] + s.colors[3 * c1 + k]);
+      }
+      const float* nn = &s.normals[3 * i];
+      const float len = std::sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
+      for (int k = 0; k < 3; ++k) s.normals[3 * i + k] /= len > 0.f ? len : 1.f;
+      // Area-preserving merge of two disks.
+      s.radii[i] = std::sqrt(s.radii[c0] * s.radii[c0] + s.radii[c1] * s.radii[c1]);
+    }
+  }
+}
+
+// Levels: 0 = leaves; l >= 1 = nodes with error <= kErrorScale * 2^l whose parent's error is larger.
+inline void addLevels(SyntheticHierarchy& s, uint32_t level_count) {
+  const size_t n = s.parent.size();
+  s.level_error.assign(1, 0.f);
+  s.level_size.assign(1, s.leaf_count);
+  for (uint32_t l = 1; l < level_count; ++l) {
+    const float limit = kErrorScale * std::ldexp(1.f, int(l));
+    uint32_t size = 0;
+    float max_error = 0.f;
+    for (size_t i = 0; i < n; ++i) {
+      const bool within = s.error[i] <= limit;
+      const bool parent_over = s.parent[i] == rt::kNoNode || s.error[s.parent[i]] > limit;
+      if (within && parent_over) {
+        ++size;
+        max_error = std::max(max_error, s.error[i]);
+      }
+    }
+    s.level_error.push_back(max_error);
+    s.level_size.push_back(size);
+  }
+}
+
 // width, height <= 65535; root tiles of tile x tile cells (the last row/column may be smaller).
 inline SyntheticHierarchy makeGridHierarchy(uint32_t width, uint32_t height, uint32_t tile,
                                             float amplitude = 0.f, bool with_surfels = false,
@@ -120,85 +189,89 @@ inline SyntheticHierarchy makeGridHierarchy(uint32_t width, uint32_t height, uin
     s.radii.resize(n);
     s.colors.resize(3 * n);
   }
-  // Bottom-up: children have larger indices than their parent.
-  for (size_t i = n; i-- > 0;) {
+  for (size_t i = 0; i < n; ++i) {
+    if (s.child_count[i]) continue;
     float* b = &s.bounds[4 * i];
-    if (s.child_count[i] == 0) {
-      const float x = rects[i].x, y = rects[i].y;
-      b[0] = x, b[1] = y, b[2] = syntheticHeight(x, y, amplitude), b[3] = leaf_radius;
-      if (with_surfels) {
-        s.positions[3 * i] = b[0], s.positions[3 * i + 1] = b[1], s.positions[3 * i + 2] = b[2];
-        // Height-field normal (-dz/dx, -dz/dy, 1), normalized.
-        const float gx = amplitude / 7.f * std::cos(x / 7.f) * std::cos(y / 5.f);
-        const float gy = -amplitude / 5.f * std::sin(x / 7.f) * std::sin(y / 5.f);
-        const float len = std::sqrt(gx * gx + gy * gy + 1.f);
-        s.normals[3 * i] = -gx / len, s.normals[3 * i + 1] = -gy / len, s.normals[3 * i + 2] = 1.f / len;
-        s.radii[i] = leaf_radius;
-        // A checker of 8-cell squares with a smooth gradient: detail that LOD visibly averages.
-        const bool odd = ((rects[i].x / 8) + (rects[i].y / 8)) % 2;
-        s.colors[3 * i] = odd ? 0.9f : 0.1f + 0.6f * x / float(width);
-        s.colors[3 * i + 1] = odd ? 0.8f : 0.2f;
-        s.colors[3 * i + 2] = odd ? 0.2f : 0.1f + 0.7f * y / float(height);
-      }
+    const float x = rects[i].x, y = rects[i].y;
+    b[0] = x, b[1] = y, b[2] = syntheticHeight(x, y, amplitude), b[3] = leaf_radius;
+    if (with_surfels) {
+      s.positions[3 * i] = b[0], s.positions[3 * i + 1] = b[1], s.positions[3 * i + 2] = b[2];
+      // Height-field normal (-dz/dx, -dz/dy, 1), normalized.
+      const float gx = amplitude / 7.f * std::cos(x / 7.f) * std::cos(y / 5.f);
+      const float gy = -amplitude / 5.f * std::sin(x / 7.f) * std::sin(y / 5.f);
+      const float len = std::sqrt(gx * gx + gy * gy + 1.f);
+      s.normals[3 * i] = -gx / len, s.normals[3 * i + 1] = -gy / len, s.normals[3 * i + 2] = 1.f / len;
+      s.radii[i] = leaf_radius;
+      // A checker of 8-cell squares with a smooth gradient: detail that LOD visibly averages.
+      const bool odd = ((rects[i].x / 8) + (rects[i].y / 8)) % 2;
+      s.colors[3 * i] = odd ? 0.9f : 0.1f + 0.6f * x / float(width);
+      s.colors[3 * i + 1] = odd ? 0.8f : 0.2f;
+      s.colors[3 * i + 2] = odd ? 0.2f : 0.1f + 0.7f * y / float(height);
+    }
+  }
+  rects = std::vector<Rect>();
+  finishBottomUp(s, with_surfels);
+  addLevels(s, level_count);
+  return s;
+}
+
+// A binary hierarchy over arbitrary surfels (e.g. a real model's): top-down median splits along
+// the longest axis of each node's leaf bounding box, until single surfels remain; one root.
+// Stand-in for the baker's collapse hierarchy where a real surfel distribution matters.
+// Deterministic (ties broken by surfel index).
+inline SyntheticHierarchy makeKdHierarchy(const float* positions, const float* radii, uint32_t count,
+                                          uint32_t level_count = 5) {
+  struct Range {
+    uint32_t begin, end;
+  };
+  SyntheticHierarchy s;
+  s.leaf_count = count;
+  s.root_count = 1;
+  const size_t n = 2 * size_t(count) - 1;
+  s.parent.resize(n);
+  s.first_child.assign(n, 0);
+  s.child_count.assign(n, 0);
+  s.step.assign(n, 0);
+  s.error.assign(n, 0.f);
+  s.bounds.resize(4 * n);
+  std::vector<uint32_t> order(count);
+  for (uint32_t i = 0; i < count; ++i) order[i] = i;
+  std::vector<Range> ranges(n);
+  ranges[0] = Range{0, count};
+  s.parent[0] = rt::kNoNode;
+  size_t made = 1;
+  for (size_t i = 0; i < made; ++i) {
+    const Range r = ranges[i];
+    if (r.end - r.begin == 1) {
+      const uint32_t p = order[r.begin];
+      float* b = &s.bounds[4 * i];
+      b[0] = positions[3 * p], b[1] = positions[3 * p + 1], b[2] = positions[3 * p + 2], b[3] = radii[p];
       continue;
     }
-    const uint32_t c0 = s.first_child[i], c1 = c0 + 1;
-    const float* a = &s.bounds[4 * size_t(c0)];
-    const float* e = &s.bounds[4 * size_t(c1)];
-    const double d[3] = {double(e[0]) - a[0], double(e[1]) - a[1], double(e[2]) - a[2]};
-    const double dist = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    double c[3], r;
-    if (dist + e[3] <= a[3]) {
-      c[0] = a[0], c[1] = a[1], c[2] = a[2], r = a[3];
-    } else if (dist + a[3] <= e[3]) {
-      c[0] = e[0], c[1] = e[1], c[2] = e[2], r = e[3];
-    } else {
-      r = 0.5 * (dist + a[3] + e[3]);
-      const double t = (r - a[3]) / dist;
-      for (int k = 0; k < 3; ++k) c[k] = a[k] + d[k] * t;
-    }
-    b[0] = float(c[0]), b[1] = float(c[1]), b[2] = float(c[2]);
-    // Round up so each child's sphere is inside the parent's in float arithmetic too.
-    float rf = float(r * (1.0 + 1e-6)) + 1e-6f;
-    for (const float* ch : {a, e}) {
-      const float dx = ch[0] - b[0], dy = ch[1] - b[1], dz = ch[2] - b[2];
-      rf = std::max(rf, std::sqrt(dx * dx + dy * dy + dz * dz) + ch[3]);
-    }
-    b[3] = rf;
-    s.error[i] = kErrorScale * rf;
-    s.step[i] = uint32_t(n - i);
-    if (with_surfels) {
-      for (int k = 0; k < 3; ++k) {
-        s.positions[3 * i + k] = 0.5f * (s.positions[3 * c0 + k] + s.positions[3 * c1 + k]);
-        s.normals[3 * i + k] = s.normals[3 * c0 + k] + s.normals[3 * c1 + k];
-        s.colors[3 * i + k] = 0.5f * (s.colors[3 * c0 + k] + s.colors[3 * c1 + k]);
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t k = r.begin; k < r.end; ++k)
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], positions[3 * order[k] + a]);
+        hi[a] = std::max(hi[a], positions[3 * order[k] + a]);
       }
-      const float* nn = &s.normals[3 * i];
-      const float len = std::sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
-      for (int k = 0; k < 3; ++k) s.normals[3 * i + k] /= len > 0.f ? len : 1.f;
-      // Area-preserving merge of two disks.
-      s.radii[i] = std::sqrt(s.radii[c0] * s.radii[c0] + s.radii[c1] * s.radii[c1]);
-    }
+    int axis = 0;
+    for (int a = 1; a < 3; ++a)
+      if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
+    const uint32_t mid = r.begin + (r.end - r.begin) / 2;
+    std::nth_element(order.begin() + r.begin, order.begin() + mid, order.begin() + r.end,
+                     [&](uint32_t x, uint32_t y) {
+                       const float px = positions[3 * x + axis], py = positions[3 * y + axis];
+                       return px < py || (px == py && x < y);
+                     });
+    s.first_child[i] = uint32_t(made);
+    s.child_count[i] = 2;
+    ranges[made] = Range{r.begin, mid};
+    s.parent[made++] = uint32_t(i);
+    ranges[made] = Range{mid, r.end};
+    s.parent[made++] = uint32_t(i);
   }
-
-  // Levels: 0 = leaves; l >= 1 = nodes with error <= 2^l whose parent's error is larger.
-  s.level_error.push_back(0.f);
-  s.level_size.push_back(s.leaf_count);
-  for (uint32_t l = 1; l < level_count; ++l) {
-    const float limit = kErrorScale * std::ldexp(1.f, int(l));
-    uint32_t size = 0;
-    float max_error = 0.f;
-    for (size_t i = 0; i < n; ++i) {
-      const bool within = s.error[i] <= limit;
-      const bool parent_over = s.parent[i] == rt::kNoNode || s.error[s.parent[i]] > limit;
-      if (within && parent_over) {
-        ++size;
-        max_error = std::max(max_error, s.error[i]);
-      }
-    }
-    s.level_error.push_back(max_error);
-    s.level_size.push_back(size);
-  }
+  finishBottomUp(s, false);
+  addLevels(s, level_count);
   return s;
 }
 

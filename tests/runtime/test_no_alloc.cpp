@@ -1,5 +1,11 @@
 // A per-frame query performs no heap allocation. Own executable: it replaces the global
 // operator new/delete with counting versions, which would disturb other tests.
+// The replaced operator new below uses malloc, so free in operator delete is right; GCC cannot
+// see that through inlined std::allocator code and warns.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+
 #include <catch2/catch.hpp>
 
 #include <atomic>

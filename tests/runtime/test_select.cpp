@@ -4,6 +4,10 @@
 #include <cmath>
 #include <vector>
 
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
 #include "cut_checks.h"
 #include "fas/runtime/select.h"
 #include "synthetic_hierarchy.h"
@@ -412,5 +416,25 @@ TEST_CASE("modelBoundingSphere") {
       REQUIRE(d + b[3] <= sphere[3]);
     }
     REQUIRE(sphere[3] < 40.f);  // not absurdly loose: the grid's half-diagonal is ~29
+  }
+}
+
+TEST_CASE("frustumPlanesFromMatrix") {
+  // A camera at (0, 0, 10) looking at the origin, 60 degrees vertical, square viewport.
+  const glm::mat4 vp = glm::perspective(1.0472f, 1.f, 0.5f, 100.f) *
+                       glm::lookAt(glm::vec3(0, 0, 10), glm::vec3(0), glm::vec3(0, 1, 0));
+  float planes[24];
+  fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
+  auto inside = [&](float x, float y, float z, float r) {
+    const float b[4] = {x, y, z, r};
+    return fas::test::sphereVisible(planes, b);
+  };
+  SECTION("points in view are inside and points behind or beside are outside") {
+    REQUIRE(inside(0, 0, 0, 0));
+    REQUIRE(inside(3, -3, 0, 0));     // tan(30 deg) * 10 = 5.77 at the origin's depth
+    REQUIRE_FALSE(inside(0, 0, 20, 0.1f));   // behind the camera
+    REQUIRE_FALSE(inside(8, 0, 0, 0.1f));    // right of the view
+    REQUIRE_FALSE(inside(0, 0, -200, 1.f));  // beyond the far plane
+    REQUIRE(inside(8, 0, 0, 3.f));           // a sphere reaching into the view
   }
 }

@@ -93,6 +93,7 @@ const char* fas_status_string(fas_status status);
 void fas_view_params_init(fas_view_params* params);
 void fas_level_selector_init(fas_level_selector* selector);
 float fas_projection_scale(float fov_y_radians, float viewport_height_pixels);
+void fas_frustum_planes_from_matrix(float planes[24], const float view_projection[16]);
 
 size_t fas_validate_scratch_bound(uint32_t node_count);
 fas_status fas_validate(const fas_hierarchy_view* view, void* scratch, size_t scratch_bytes);

@@ -57,6 +57,12 @@ inline constexpr float kMinDistance = 1e-6f;
 // viewport_height / (2 tan(fov_y / 2)): pixels covered by one model unit at distance 1.
 float projectionScale(float fov_y_radians, float viewport_height_pixels);
 
+// The 6 frustum planes (left, right, bottom, top, near, far) of a view-projection matrix, in the
+// form ViewParams::frustum_planes takes (Gribb-Hartmann). `m` is column-major (OpenGL/GLM
+// layout, m[4 * column + row]) and maps to clip space with -w <= x, y, z <= w; for a
+// [0, w] depth range (D3D/Vulkan) the near plane is looser than needed, which only culls less.
+void frustumPlanesFromMatrix(float planes[24], const float view_projection[16]);
+
 struct ViewParams {
   float camera_position[3] = {0.f, 0.f, 0.f};  // model units, the asset's frame
   // Pixels per model unit at distance 1. If 0, computed from fov_y and viewport_height.

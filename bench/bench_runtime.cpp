@@ -1,0 +1,237 @@
+// bench_runtime: time of the runtime's per-view selection, per query and per selected surfel,
+// next to a baseline measured in the same run (a linear pass writing the same number of
+// indices: the memory-bandwidth floor of producing the list). Target: <= 2 ns per selected
+// surfel on one core (a 300k cut in < 1 ms).
+//
+// Hierarchies: a synthetic 10M-leaf binary hierarchy over a height-field grid (built here),
+// and, when the data folder is present, Igea as paper-style surfels (~1.07M, 4 per triangle)
+// with a kd-split binary hierarchy over them (a stand-in with the real surfel distribution
+// until baked assets with the collapse hierarchy are available).
+//
+// Usage: bench_runtime [--leaves N] [--no-igea] [--data DIR]
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "fas/baker/surfelize.h"
+#include "fas/formats/model_reader.h"
+#include "fas/runtime/select.h"
+#include "runtime/synthetic_hierarchy.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using fas::rt::CutOutput;
+using fas::rt::HierarchyView;
+using fas::rt::Status;
+using fas::rt::ViewParams;
+
+double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+struct Buffers {
+  std::vector<uint32_t> nodes, parents, copy;
+  std::vector<float> morph;
+  std::vector<uint8_t> scratch;
+  std::vector<uint32_t> state_memory;
+  fas::rt::CutState state;
+  explicit Buffers(const HierarchyView& v)
+      : nodes(fas::rt::selectCutBound(v)), parents(nodes.size()), copy(nodes.size()), morph(nodes.size()),
+        scratch(fas::rt::selectScratchBound(v)), state_memory(fas::rt::cutStateBytes(v) / 4) {
+    fas::rt::initCutState(state, state_memory.data(), state_memory.size() * 4, v);
+  }
+  CutOutput output(bool extras) {
+    CutOutput o;
+    o.nodes = nodes.data();
+    o.capacity = uint32_t(nodes.size());
+    if (extras) o.parents = parents.data(), o.morph = morph.data();
+    return o;
+  }
+};
+
+CutOutput runCut(Buffers& b, const HierarchyView& v, const ViewParams& p, bool extras) {
+  CutOutput o = b.output(extras);
+  if (fas::rt::selectCut(o, v, p, b.scratch.data(), b.scratch.size()) != Status::Ok) {
+    std::fprintf(stderr, "bench_runtime: selectCut failed\n");
+    std::exit(1);
+  }
+  return o;
+}
+
+// Best (minimum) time over repetitions of `fn`, repeating until ~0.25 s or 200 runs.
+template <class Fn>
+double bestTime(Fn&& fn) {
+  double best = 1e30, total = 0.0;
+  for (int rep = 0; rep < 200 && (total < 0.25 || rep < 3); ++rep) {
+    const auto a = Clock::now();
+    fn();
+    const double t = seconds(a, Clock::now());
+    best = std::min(best, t);
+    total += t;
+  }
+  return best;
+}
+
+// Baseline: a linear pass writing `count` indices (read the previous list, write a new one):
+// the least any selection producing the list must cost.
+double baselineTime(Buffers& b, uint32_t count) {
+  volatile uint32_t salt = 1;
+  return bestTime([&] {
+    const uint32_t x = salt;
+    const uint32_t* src = b.nodes.data();
+    uint32_t* dst = b.copy.data();
+    for (uint32_t i = 0; i < count; ++i) dst[i] = src[i] ^ x;
+    salt = dst[count / 2];
+  });
+}
+
+// Pixel threshold giving a cut of about `target` nodes from `eye` (bisection in log space).
+float thresholdFor(Buffers& b, const HierarchyView& v, ViewParams p, uint32_t target) {
+  float lo = 1e-4f, hi = 1e4f;
+  for (int it = 0; it < 40; ++it) {
+    const float mid = std::sqrt(lo * hi);
+    p.pixel_error = mid;
+    const uint32_t count = runCut(b, v, p, false).count;
+    if (count > target) lo = mid; else hi = mid;
+  }
+  return std::sqrt(lo * hi);
+}
+
+void benchHierarchy(const char* name, const HierarchyView& v, const float center[3], float extent,
+                    const std::vector<uint32_t>& targets) {
+  std::printf("\n== %s: %u nodes, %u leaves, %u roots ==\n", name, v.node_count, v.leaf_count, v.root_count);
+  Buffers b(v);
+  ViewParams p;
+  // Camera above and in front of the model, looking at its center, 60 degrees, 1080p.
+  const glm::vec3 c(center[0], center[1], center[2]);
+  const glm::vec3 eye = c + glm::vec3(0.3f, -0.6f, 0.8f) * (0.9f * extent);
+  p.camera_position[0] = eye.x, p.camera_position[1] = eye.y, p.camera_position[2] = eye.z;
+  p.fov_y = 1.0472f;
+  p.viewport_height = 1080.f;
+  const glm::mat4 vp = glm::perspective(p.fov_y, 16.f / 9.f, 0.01f * extent, 10.f * extent) *
+                       glm::lookAt(eye, c, glm::vec3(0, 0, 1));
+  float planes[24];
+  fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
+
+  std::printf("%-9s %-22s %10s %11s %9s %12s %8s\n", "cut", "mode", "ms/query", "ns/surfel", "visited",
+              "baseline ns", "ratio");
+  for (const uint32_t target : targets) {
+    if (target > v.leaf_count) continue;
+    p.pixel_error = thresholdFor(b, v, p, target);
+    const CutOutput ref = runCut(b, v, p, false);
+    const uint32_t n = ref.count;
+    const double base = baselineTime(b, n);
+    auto row = [&](const char* mode, double t, uint32_t count, uint32_t visited) {
+      const double per = t * 1e9 / std::max(count, 1u);
+      std::printf("%-9u %-22s %10.3f %11.2f %9u %12.3f %8.1f\n", n, mode, t * 1e3, per, visited,
+                  base * 1e9 / std::max(n, 1u), per / (base * 1e9 / std::max(n, 1u)));
+    };
+    row("from roots", bestTime([&] { runCut(b, v, p, false); }), n, ref.visited);
+    row("from roots + morph", bestTime([&] { runCut(b, v, p, true); }), n, ref.visited);
+    {
+      ViewParams q = p;
+      q.frustum_planes = planes;
+      const CutOutput fo = runCut(b, v, q, false);
+      row("frustum culled", bestTime([&] { runCut(b, v, q, false); }), fo.count, fo.visited);
+    }
+    {
+      ViewParams q = p;
+      q.pixel_error = p.pixel_error * 0.25f;  // finer than the budget allows: the budget binds
+      q.surfel_budget = n;
+      const CutOutput bo = runCut(b, v, q, false);
+      row("budget (heap)", bestTime([&] { runCut(b, v, q, false); }), bo.count, bo.visited);
+    }
+    {
+      // Frame coherence: the camera moves 0.05% of its distance towards the model per frame.
+      const int frames = 60;
+      std::vector<ViewParams> path(frames, p);
+      for (int f = 0; f < frames; ++f) {
+        const glm::vec3 e = c + (eye - c) * std::pow(0.9995f, float(f));
+        path[f].camera_position[0] = e.x, path[f].camera_position[1] = e.y, path[f].camera_position[2] = e.z;
+      }
+      double t_roots = 0.0, t_coherent = 0.0;
+      uint64_t selected = 0, visited_roots = 0, visited_coherent = 0;
+      b.state.count = 0;
+      CutOutput warm = b.output(false);
+      fas::rt::selectCutCoherent(warm, b.state, v, path[0], b.scratch.data(), b.scratch.size());
+      for (int f = 1; f < frames; ++f) {
+        auto a = Clock::now();
+        const CutOutput ro = runCut(b, v, path[f], false);
+        t_roots += seconds(a, Clock::now());
+        visited_roots += ro.visited;
+        CutOutput co = b.output(false);
+        a = Clock::now();
+        fas::rt::selectCutCoherent(co, b.state, v, path[f], b.scratch.data(), b.scratch.size());
+        t_coherent += seconds(a, Clock::now());
+        visited_coherent += co.visited;
+        selected += co.count;
+        if (co.count != ro.count) {
+          std::fprintf(stderr, "bench_runtime: coherent cut differs from the from-roots cut\n");
+          std::exit(1);
+        }
+      }
+      const uint32_t avg = uint32_t(selected / (frames - 1));
+      row("moving, from roots", t_roots / (frames - 1), avg, uint32_t(visited_roots / (frames - 1)));
+      row("moving, coherent", t_coherent / (frames - 1), avg, uint32_t(visited_coherent / (frames - 1)));
+      std::printf("%-9s coherent speedup %.2fx\n", "", t_roots / t_coherent);
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  uint64_t leaves = 10'000'000;
+  bool igea = true;
+  std::string data_dir = FAS_DATA_DIR;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--leaves") && i + 1 < argc) leaves = std::strtoull(argv[++i], nullptr, 10);
+    else if (!std::strcmp(argv[i], "--no-igea")) igea = false;
+    else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data_dir = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: bench_runtime [--leaves N] [--no-igea] [--data DIR]\n");
+      return 1;
+    }
+  }
+  std::printf("bench_runtime: one thread; best of repeated runs; ns/surfel = time / selected nodes;\n"
+              "baseline = linear pass writing the same number of indices; ratio = ns/surfel / baseline.\n");
+  {
+    const uint32_t side = uint32_t(std::ceil(std::sqrt(double(leaves))));
+    const auto a = Clock::now();
+    const auto h = fas::test::makeGridHierarchy(side, side, 256, 20.f);
+    std::printf("synthetic build: %.2f s, %.1f MB of hierarchy arrays\n", seconds(a, Clock::now()),
+                double(h.nodeCount()) * 36.0 / 1e6);
+    const float center[3] = {side * 0.5f, side * 0.5f, 0.f};
+    benchHierarchy("synthetic grid", h.view(), center, float(side), {10'000, 100'000, 300'000, 1'000'000});
+  }
+  if (igea) {
+    const std::string path = data_dir + "/igea/igea.ply";
+    fas::InputModel model;
+    fas::ReadReport report;
+    std::string error;
+    if (!fas::readModel(path, fas::ReadOptions{}, model, report, error)) {
+      std::printf("\nIgea skipped: %s\n", error.c_str());
+      return 0;
+    }
+    fas::SurfelCloud surfels;
+    fas::SurfelizeReport sr;
+    const auto a = Clock::now();
+    fas::surfelize(surfels, sr, model, fas::SurfelizeOptions{});
+    const auto h = fas::test::makeKdHierarchy(surfels.positions.data(), surfels.radii.data(),
+                                              uint32_t(surfels.size()));
+    std::printf("\nIgea: %zu surfels (surfelize + kd hierarchy %.2f s)\n", surfels.size(), seconds(a, Clock::now()));
+    float sphere[4];
+    fas::rt::modelBoundingSphere(sphere, h.view());
+    benchHierarchy("Igea surfels, kd hierarchy", h.view(), sphere, 2.f * sphere[3], {10'000, 100'000, 300'000});
+  }
+  return 0;
+}
