@@ -17,6 +17,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <time.h>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -31,6 +32,18 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Thread CPU time: the build machine is shared, and wall time would count other processes'
+// time slices. Cache pollution by other processes is still included.
+struct CpuClock {
+  using time_point = double;
+  static double now() {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+  }
+};
+
 using fas::rt::CutOutput;
 using fas::rt::HierarchyView;
 using fas::rt::Status;
@@ -72,9 +85,9 @@ template <class Fn>
 double bestTime(Fn&& fn) {
   double best = 1e30, total = 0.0;
   for (int rep = 0; rep < 200 && (total < 0.25 || rep < 3); ++rep) {
-    const auto a = Clock::now();
+    const double a = CpuClock::now();
     fn();
-    const double t = seconds(a, Clock::now());
+    const double t = CpuClock::now() - a;
     best = std::min(best, t);
     total += t;
   }
@@ -164,14 +177,14 @@ void benchHierarchy(const char* name, const HierarchyView& v, const float center
       CutOutput warm = b.output(false);
       fas::rt::selectCutCoherent(warm, b.state, v, path[0], b.scratch.data(), b.scratch.size());
       for (int f = 1; f < frames; ++f) {
-        auto a = Clock::now();
+        double a = CpuClock::now();
         const CutOutput ro = runCut(b, v, path[f], false);
-        t_roots += seconds(a, Clock::now());
+        t_roots += CpuClock::now() - a;
         visited_roots += ro.visited;
         CutOutput co = b.output(false);
-        a = Clock::now();
+        a = CpuClock::now();
         fas::rt::selectCutCoherent(co, b.state, v, path[f], b.scratch.data(), b.scratch.size());
-        t_coherent += seconds(a, Clock::now());
+        t_coherent += CpuClock::now() - a;
         visited_coherent += co.visited;
         selected += co.count;
         if (co.count != ro.count) {
@@ -202,7 +215,7 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  std::printf("bench_runtime: one thread; best of repeated runs; ns/surfel = time / selected nodes;\n"
+  std::printf("bench_runtime: one thread, thread CPU time; best of repeated runs; ns/surfel = time / selected nodes;\n"
               "baseline = linear pass writing the same number of indices; ratio = ns/surfel / baseline.\n");
   {
     const uint32_t side = uint32_t(std::ceil(std::sqrt(double(leaves))));

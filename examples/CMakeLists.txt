@@ -1,1 +1,20 @@
 # Examples: each a small program against the public API.
+
+# engine_integration: load-time validation and per-frame level + cut selection (runtime only).
+add_executable(engine_integration engine_integration/main.cpp)
+target_link_libraries(engine_integration PRIVATE fas::runtime)
+target_include_directories(engine_integration PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_features(engine_integration PRIVATE cxx_std_17)
+fas_set_warnings(engine_integration)
+
+# splat_viewer: CPU splat renderer over the continuous cut with morphing, PNG frames.
+add_executable(splat_viewer splat_viewer/main.cpp)
+target_link_libraries(splat_viewer PRIVATE fas::runtime fas::formats glm::glm)
+target_include_directories(splat_viewer PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+fas_set_warnings(splat_viewer)
+
+if(FAS_BUILD_TESTS)
+  add_test(NAME "example: engine_integration" COMMAND engine_integration --leaves 65536 --frames 10)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/splat_frames)
+  add_test(NAME "example: splat_viewer frames" COMMAND splat_viewer --check --out ${CMAKE_CURRENT_BINARY_DIR}/splat_frames)
+endif()

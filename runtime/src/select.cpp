@@ -69,7 +69,8 @@ Status prepare(Prepared& p, const ViewParams& params) {
 // refine(n) <=> proj(n) > threshold <=> max(|c - eye| - r, kMinDistance) < q, q = e s / threshold.
 // For q > kMinDistance that is |c - eye| < q + r, compared squared: no sqrt, no division.
 inline bool needsRefine(const Prepared& p, const HierarchyView& v, uint32_t n) {
-  if (v.child_count[n] == 0) return false;
+  // Error and bounds decide; child_count is read only for a node that would refine, so a
+  // node that stops touches two arrays, not three.
   const float e = v.error[n];
   if (!(e > 0.f)) return false;
   const float q = e * p.s_over_tau;
@@ -77,7 +78,19 @@ inline bool needsRefine(const Prepared& p, const HierarchyView& v, uint32_t n) {
   const float* b = v.bounds + 4 * size_t(n);
   const float dx = b[0] - p.eye[0], dy = b[1] - p.eye[1], dz = b[2] - p.eye[2];
   const float k = q + b[3];
-  return dx * dx + dy * dy + dz * dz < k * k;
+  return dx * dx + dy * dy + dz * dz < k * k && v.child_count[n] != 0;
+}
+
+// Level lists are sorted but sparse at depth: fetch a few entries ahead so the loads of
+// error and bounds overlap instead of waiting one by one.
+constexpr uint32_t kPrefetchDistance = 16;
+inline void prefetchNode(const HierarchyView& v, uint32_t n) {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(v.bounds + 4 * size_t(n));
+  __builtin_prefetch(v.error + n);
+#else
+  (void)v, (void)n;
+#endif
 }
 
 // 0: outside a plane (culled), 1: intersects, 2: fully inside all planes.
@@ -131,40 +144,71 @@ Status checkOutput(const CutOutput& out, void* scratch, size_t scratch_bytes, co
   return Status::Ok;
 }
 
-// The from-roots cut without a budget. `front` (nullable) receives selected and culled nodes
-// (culled with kFlag) in traversal order, for a CutState.
+// A run of sibling nodes [first, first + count); the top bit of count: all inside the frustum.
+struct Range {
+  uint32_t first;
+  uint32_t count;
+};
+
+// The from-roots cut without a budget. With kFront, `front` receives selected and culled nodes
+// (culled with kFlag) in traversal order, for a CutState. The inner loop is branch-free for
+// the refine/select decision: both outputs are written and the right counter advances (a
+// node that refines appends its children as one range), since that decision is close to a
+// coin flip along the cut and would mispredict.
+template <bool kFront>
 Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, const HierarchyView& v,
-                    const Prepared& p, uint32_t* list_a, uint32_t* list_b) {
-  uint32_t* cur = list_a;
-  uint32_t* next = list_b;
-  uint32_t cur_count = 0;
-  for (uint32_t r = 0; r < v.root_count; ++r) cur[cur_count++] = r;
+                    const Prepared& p, Range* list_a, Range* list_b) {
+  Range* cur = list_a;
+  Range* next = list_b;
+  cur[0] = Range{0, v.root_count};
+  uint32_t cur_count = 1;
   uint32_t count = 0, fronts = 0, visited = 0;
   const uint32_t capacity = out.capacity;
   uint32_t* nodes = out.nodes;
+  const float* bounds = v.bounds;
+  const float* error = v.error;
+  const uint32_t* first_child = v.first_child;
+  const uint32_t* child_count = v.child_count;
+  const float ex = p.eye[0], ey = p.eye[1], ez = p.eye[2], s_over_tau = p.s_over_tau;
   while (cur_count) {
     uint32_t next_count = 0;
-    visited += cur_count;
     for (uint32_t i = 0; i < cur_count; ++i) {
-      const uint32_t entry = cur[i];
-      const uint32_t n = entry & kIndex;
-      uint32_t inside = entry & kFlag;
-      if (p.cull && !inside) {
-        const int f = frustumTest(p, v.bounds + 4 * size_t(n));
-        if (f == 0) {
-          if (front) front[fronts++] = n | kFlag;
-          continue;
+      if (i + kPrefetchDistance < cur_count) prefetchNode(v, cur[i + kPrefetchDistance].first);
+      const uint32_t first = cur[i].first, end = first + (cur[i].count & kIndex);
+      const uint32_t inside_range = cur[i].count & kFlag;
+      visited += end - first;
+      for (uint32_t n = first; n < end; ++n) {
+        uint32_t inside = inside_range;
+        const float* b = bounds + 4 * size_t(n);
+        if (p.cull && !inside) {
+          const int f = frustumTest(p, b);
+          if (f == 0) {
+            if (kFront) front[fronts++] = n | kFlag;
+            continue;
+          }
+          if (f == 2) inside = kFlag;
         }
-        if (f == 2) inside = kFlag;
-      }
-      if (needsRefine(p, v, n)) {
-        const uint32_t first = v.first_child[n], cc = v.child_count[n];
-        for (uint32_t c = 0; c < cc; ++c) next[next_count + c] = (first + c) | inside;
-        next_count += cc;
-      } else {
-        if (count == capacity) return Status::BufferTooSmall;
-        nodes[count++] = n;
-        if (front) front[fronts++] = n;
+        // needsRefine(), without branches.
+        const float e = error[n];
+        const float q = e * s_over_tau;
+        const float dx = b[0] - ex, dy = b[1] - ey, dz = b[2] - ez;
+        const float k = q + b[3];
+        const uint32_t cc = child_count[n];
+        const bool refine = (e > 0.f) & (q > kMinDistance) & (dx * dx + dy * dy + dz * dz < k * k) & (cc != 0);
+        if (count == capacity) {
+          if (!refine) return Status::BufferTooSmall;
+        } else {
+          nodes[count] = n;
+          count += refine ? 0u : 1u;
+        }
+        if (kFront) {
+          front[fronts] = n;
+          fronts += refine ? 0u : 1u;
+        }
+        // At most leaf_count - 1 ranges precede a write here (each range and each later node
+        // of this level is a disjoint subtree), so the unconditional write stays in bounds.
+        next[next_count] = Range{first_child[n], cc | inside};
+        next_count += refine ? 1u : 0u;
       }
     }
     std::swap(cur, next);
@@ -295,10 +339,11 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
     if (state) state->count = 0;
     s = cutWithBudget(out, v, p, params.surfel_budget, static_cast<HeapEntry*>(aligned));
   } else {
-    uint32_t* list_a = static_cast<uint32_t*>(aligned);
-    uint32_t* list_b = list_a + leaves;
+    Range* list_a = static_cast<Range*>(aligned);
+    Range* list_b = list_a + leaves;
     uint32_t fronts = 0;
-    s = cutFromRoots(out, state ? state->spare : nullptr, &fronts, v, p, list_a, list_b);
+    s = state ? cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b)
+              : cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b);
     if (state) {
       if (s == Status::Ok) {
         std::swap(state->front, state->spare);
@@ -390,8 +435,8 @@ void frustumPlanesFromMatrix(float planes[24], const float m[16]) {
 uint32_t selectCutBound(const HierarchyView& view) { return view.leaf_count; }
 
 size_t selectScratchBound(const HierarchyView& view) {
-  // Two level lists of uint32 or one heap of 8-byte entries, plus alignment slack.
-  return size_t(view.leaf_count) * 8 + 8;
+  // Two level lists of 8-byte ranges (or one heap of 8-byte entries), plus alignment slack.
+  return size_t(view.leaf_count) * 16 + 8;
 }
 
 Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& params,
@@ -438,6 +483,10 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   };
   bool ok = true;
   for (uint32_t i = 0; i < state.count && ok; ++i) {
+    if (i + kPrefetchDistance < state.count) {
+      const uint32_t ahead = state.front[i + kPrefetchDistance] & kIndex;
+      if (ahead < v.node_count) prefetchNode(v, ahead);
+    }
     const uint32_t n = state.front[i] & kIndex;
     if (n >= v.node_count) {
       ok = false;

@@ -1,0 +1,97 @@
+// engine_integration: what an engine does with fas::runtime, end to end.
+//
+//   load time:  get a HierarchyView over the asset's FAS_surfel_hierarchy arrays, validate it
+//               (with the array sizes the file provided), size every buffer once;
+//   per frame:  pick the discrete level (for engines drawing the stored level meshes) and the
+//               continuous cut with morph factors (for engines drawing the node pool), into the
+//               buffers from load time: nothing is allocated per frame.
+//
+// The asset here is a synthetic hierarchy built in memory (1M leaves on a height field); an
+// engine would point the view at the arrays its own glTF loader read from a baked asset.
+// The camera flies from far to near; each frame prints the level, the cut size and the time.
+//
+// Usage: engine_integration [--leaves N] [--frames F]
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
+
+#include "fas/runtime/select.h"
+#include "runtime/synthetic_hierarchy.h"
+
+int main(int argc, char** argv) {
+  uint32_t leaves = 1u << 20, frames = 40;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--leaves") && i + 1 < argc) leaves = uint32_t(std::strtoul(argv[++i], nullptr, 10));
+    else if (!std::strcmp(argv[i], "--frames") && i + 1 < argc) frames = uint32_t(std::strtoul(argv[++i], nullptr, 10));
+    else {
+      std::fprintf(stderr, "usage: engine_integration [--leaves N] [--frames F]\n");
+      return 1;
+    }
+  }
+  if (frames < 2) frames = 2;
+
+  // --- load time ---------------------------------------------------------------------------
+  const uint32_t side = uint32_t(std::ceil(std::sqrt(double(leaves))));
+  const auto asset = fas::test::makeGridHierarchy(side, side, 128, 10.f);
+  const fas::rt::HierarchyView view = asset.view();
+  fas::rt::HierarchyArraySizes sizes = fas::rt::requiredArraySizes(view);  // a loader: accessor counts
+  std::vector<uint8_t> validate_scratch(fas::rt::validateScratchBound(view.node_count));
+  const fas::rt::Status valid =
+      fas::rt::validateHierarchy(view, sizes, validate_scratch.data(), validate_scratch.size());
+  if (valid != fas::rt::Status::Ok) {
+    std::fprintf(stderr, "asset: %s\n", fas::rt::statusString(valid));
+    return 2;
+  }
+  std::vector<uint32_t> nodes(fas::rt::selectCutBound(view)), parents(nodes.size());
+  std::vector<float> morph(nodes.size());
+  std::vector<uint8_t> scratch(fas::rt::selectScratchBound(view));
+  std::vector<uint32_t> state_memory(fas::rt::cutStateBytes(view) / sizeof(uint32_t));
+  fas::rt::CutState cut_state;
+  fas::rt::initCutState(cut_state, state_memory.data(), state_memory.size() * sizeof(uint32_t), view);
+  fas::rt::LevelSelector level_state;
+  float model_sphere[4];
+  fas::rt::modelBoundingSphere(model_sphere, view);
+  std::printf("asset: %u nodes, %u leaves, %u levels; model sphere radius %.1f\n", view.node_count,
+              view.leaf_count, view.level_count, model_sphere[3]);
+  std::printf("%5s %10s %5s %10s %10s %8s %9s\n", "frame", "distance", "level", "level size", "cut", "morph<1",
+              "ms/frame");
+
+  // --- per frame -----------------------------------------------------------------------------
+  for (uint32_t f = 0; f < frames; ++f) {
+    // From 20 model radii down to 0.05 above the surface's bounding sphere, geometrically.
+    const float u = float(f) / float(frames - 1);
+    const float distance = model_sphere[3] * (1.f + 20.f * std::pow(0.0025f, u));
+    fas::rt::ViewParams params;
+    params.camera_position[0] = model_sphere[0] + 0.3f * distance;
+    params.camera_position[1] = model_sphere[1] - 0.5f * distance;
+    params.camera_position[2] = model_sphere[2] + 0.81f * distance;
+    params.fov_y = 1.0472f;
+    params.viewport_height = 1080.f;
+    params.pixel_error = 1.f;
+
+    const auto start = std::chrono::steady_clock::now();
+    uint32_t level = 0;
+    fas::rt::selectLevel(&level, level_state, view, params, model_sphere);
+    fas::rt::CutOutput out;
+    out.nodes = nodes.data();
+    out.parents = parents.data();
+    out.morph = morph.data();
+    out.capacity = uint32_t(nodes.size());
+    const fas::rt::Status s =
+        fas::rt::selectCutCoherent(out, cut_state, view, params, scratch.data(), scratch.size());
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (s != fas::rt::Status::Ok) {
+      std::fprintf(stderr, "frame %u: %s\n", f, fas::rt::statusString(s));
+      return 3;
+    }
+    uint32_t morphing = 0;
+    for (uint32_t i = 0; i < out.count; ++i) morphing += morph[i] < 1.f ? 1u : 0u;
+    std::printf("%5u %10.1f %5u %10u %10u %8u %9.3f\n", f, distance, level, view.level_size[level], out.count,
+                morphing, ms);
+  }
+  return 0;
+}
