@@ -18,6 +18,7 @@ target_sources(fas_baker PRIVATE
   src/metrics.cpp
   src/render.cpp
   src/baselines.cpp
+  src/plot.cpp
 )
 target_include_directories(fas_baker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

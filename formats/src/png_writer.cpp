@@ -17,7 +17,7 @@ void appendBytes(void* context, void* data, int size) {
 
 }  // namespace
 
-bool encodePng(std::vector<uint8_t>& out, const Image& image, const std::string& name, std::string& error) {
+bool encodeRgbaPng(std::vector<uint8_t>& out, const Image& image, const std::string& name, std::string& error) {
   out.clear();
   if (image.width == 0 || image.height == 0 || image.width > 65535 || image.height > 65535 ||
       image.rgba.size() != size_t(image.width) * image.height * 4) {
@@ -34,9 +34,9 @@ bool encodePng(std::vector<uint8_t>& out, const Image& image, const std::string&
   return true;
 }
 
-bool writePng(const std::string& path, const Image& image, std::string& error) {
+bool writeRgbaPng(const std::string& path, const Image& image, std::string& error) {
   std::vector<uint8_t> bytes;
-  if (!encodePng(bytes, image, path, error)) return false;
+  if (!encodeRgbaPng(bytes, image, path, error)) return false;
   return writeFileAtomic(path, bytes.data(), bytes.size(), error);
 }
 

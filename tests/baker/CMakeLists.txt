@@ -1,4 +1,4 @@
 fas_add_test(test_baker
   SOURCES test_version.cpp test_cut.cpp
   LIBS fas::baker)
-target_sources(test_baker PRIVATE test_metrics.cpp test_render.cpp test_baselines.cpp)
+target_sources(test_baker PRIVATE test_metrics.cpp test_render.cpp test_baselines.cpp test_plot.cpp)

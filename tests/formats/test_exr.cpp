@@ -95,7 +95,7 @@ TEST_CASE("encodeExr and decodeExr", "[exr]") {
   }
 }
 
-TEST_CASE("encodePng", "[png]") {
+TEST_CASE("encodeRgbaPng", "[png]") {
   SECTION("pixels decode back unchanged and the bytes are deterministic") {
     fas::Image img;
     img.width = 19;
@@ -104,8 +104,8 @@ TEST_CASE("encodePng", "[png]") {
       img.rgba.insert(img.rgba.end(), {uint8_t(i), uint8_t(3 * i), uint8_t(255 - i), 255});
     std::vector<uint8_t> a, b;
     std::string error;
-    REQUIRE(fas::encodePng(a, img, "x.png", error));
-    REQUIRE(fas::encodePng(b, img, "x.png", error));
+    REQUIRE(fas::encodeRgbaPng(a, img, "x.png", error));
+    REQUIRE(fas::encodeRgbaPng(b, img, "x.png", error));
     CHECK(a == b);
     int w = 0, h = 0, n = 0;
     unsigned char* px = stbi_load_from_memory(a.data(), int(a.size()), &w, &h, &n, 4);
@@ -122,7 +122,7 @@ TEST_CASE("encodePng", "[png]") {
     img.height = 3;
     std::vector<uint8_t> out;
     std::string error;
-    CHECK_FALSE(fas::encodePng(out, img, "y.png", error));
+    CHECK_FALSE(fas::encodeRgbaPng(out, img, "y.png", error));
     CHECK(error.rfind("y.png: ", 0) == 0);
   }
 }
