@@ -15,6 +15,11 @@ add_library(fas::baker ALIAS fas_baker)
 target_sources(fas_baker PRIVATE
   src/version.cpp
   src/cut.cpp
+  src/knn.cpp
+  src/normals.cpp
+  src/radii.cpp
+  src/surfelize.cpp
+  src/texture.cpp
   src/metrics.cpp
   src/render.cpp
   src/baselines.cpp
