@@ -12,7 +12,6 @@ target_sources(fas_formats PRIVATE
   src/ply_writer.cpp
   src/obj_reader.cpp
   src/exr.cpp
-  src/png_writer.cpp
 )
 target_include_directories(fas_formats PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

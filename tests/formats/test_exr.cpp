@@ -1,4 +1,4 @@
-// Round trips of the OpenEXR writer/reader and the PNG encoder, plus hostile input.
+// Round trips of the OpenEXR writer/reader, plus hostile input.
 
 #include <catch2/catch.hpp>
 
@@ -9,11 +9,8 @@
 #include <string>
 #include <vector>
 
-#include <stb_image.h>
-
 #include "fas/formats/exr.h"
 #include "fas/formats/io.h"
-#include "fas/formats/png_writer.h"
 
 namespace {
 
@@ -92,37 +89,5 @@ TEST_CASE("encodeExr and decodeExr", "[exr]") {
     std::vector<uint8_t> garbage(bytes.size(), 0x5a);
     fas::ExrImage back;
     CHECK_FALSE(fas::decodeExr(back, garbage, "g.exr", error));
-  }
-}
-
-TEST_CASE("encodeRgbaPng", "[png]") {
-  SECTION("pixels decode back unchanged and the bytes are deterministic") {
-    fas::Image img;
-    img.width = 19;
-    img.height = 7;
-    for (uint32_t i = 0; i < img.width * img.height; ++i)
-      img.rgba.insert(img.rgba.end(), {uint8_t(i), uint8_t(3 * i), uint8_t(255 - i), 255});
-    std::vector<uint8_t> a, b;
-    std::string error;
-    REQUIRE(fas::encodeRgbaPng(a, img, "x.png", error));
-    REQUIRE(fas::encodeRgbaPng(b, img, "x.png", error));
-    CHECK(a == b);
-    int w = 0, h = 0, n = 0;
-    unsigned char* px = stbi_load_from_memory(a.data(), int(a.size()), &w, &h, &n, 4);
-    REQUIRE(px != nullptr);
-    CHECK(w == 19);
-    CHECK(h == 7);
-    CHECK(std::vector<uint8_t>(px, px + 19 * 7 * 4) == img.rgba);
-    stbi_image_free(px);
-  }
-
-  SECTION("a bad size is refused") {
-    fas::Image img;
-    img.width = 3;
-    img.height = 3;
-    std::vector<uint8_t> out;
-    std::string error;
-    CHECK_FALSE(fas::encodeRgbaPng(out, img, "y.png", error));
-    CHECK(error.rfind("y.png: ", 0) == 0);
   }
 }
