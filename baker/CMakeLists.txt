@@ -24,6 +24,7 @@ target_sources(fas_baker PRIVATE
   src/render.cpp
   src/baselines.cpp
   src/plot.cpp
+  src/evaluate.cpp
 )
 target_include_directories(fas_baker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
