@@ -1,4 +1,4 @@
-// Round trips of the OpenEXR writer/reader, plus hostile input.
+// Round trips of the OpenEXR writer/reader and the PNG encoder, plus hostile input.
 
 #include <catch2/catch.hpp>
 
@@ -9,8 +9,11 @@
 #include <string>
 #include <vector>
 
+#include <stb_image.h>
+
 #include "fas/formats/exr.h"
 #include "fas/formats/io.h"
+#include "fas/formats/image.h"
 
 namespace {
 
@@ -89,5 +92,36 @@ TEST_CASE("encodeExr and decodeExr", "[exr]") {
     std::vector<uint8_t> garbage(bytes.size(), 0x5a);
     fas::ExrImage back;
     CHECK_FALSE(fas::decodeExr(back, garbage, "g.exr", error));
+  }
+}
+
+TEST_CASE("encodePng", "[png]") {
+  SECTION("pixels decode back unchanged and the bytes are deterministic") {
+    fas::Image img;
+    img.width = 19;
+    img.height = 7;
+    for (uint32_t i = 0; i < img.width * img.height; ++i)
+      img.rgba.insert(img.rgba.end(), {uint8_t(i), uint8_t(3 * i), uint8_t(255 - i), 255});
+    std::vector<uint8_t> a, b;
+    std::string error;
+    REQUIRE(fas::encodePng(img.rgba.data(), img.width, img.height, 4, a, error));
+    REQUIRE(fas::encodePng(img.rgba.data(), img.width, img.height, 4, b, error));
+    CHECK(a == b);
+    int w = 0, h = 0, n = 0;
+    unsigned char* px = stbi_load_from_memory(a.data(), int(a.size()), &w, &h, &n, 4);
+    REQUIRE(px != nullptr);
+    CHECK(w == 19);
+    CHECK(h == 7);
+    CHECK(std::vector<uint8_t>(px, px + 19 * 7 * 4) == img.rgba);
+    stbi_image_free(px);
+  }
+
+  SECTION("a bad size is refused") {
+    const uint8_t pixels[4] = {1, 2, 3, 4};
+    std::vector<uint8_t> out;
+    std::string error;
+    CHECK_FALSE(fas::encodePng(pixels, 0, 1, 4, out, error));
+    CHECK_FALSE(fas::encodePng(pixels, 1, 1, 2, out, error));
+    CHECK(error.find("channels") != std::string::npos);
   }
 }
