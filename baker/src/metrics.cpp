@@ -264,15 +264,42 @@ class DiskBvh {
   std::vector<uint32_t> slot_;  // disk id -> position in disks_
 };
 
+// 30-bit Morton code of a point in the box [lo, lo + extent].
+uint32_t morton3(const float* p, const float* lo, float inv_extent) {
+  uint32_t code = 0;
+  uint32_t q[3];
+  for (int k = 0; k < 3; ++k)
+    q[k] = uint32_t(std::clamp((p[k] - lo[k]) * inv_extent, 0.f, 1.f) * 1023.f);
+  for (int b = 9; b >= 0; --b)
+    for (int k = 0; k < 3; ++k) code = (code << 1) | ((q[k] >> b) & 1u);
+  return code;
+}
+
+// Queries run in Morton order of the query points: consecutive queries are then close, so the
+// previous answer is a tight first bound and the tree nodes they touch stay in cache. The
+// answers are exact either way; the order only changes the speed.
 void nearestAll(std::vector<uint32_t>& out_index, std::vector<float>& out_d, const float* points, size_t count,
                 const DiskBvh& bvh, uint32_t threads) {
   out_index.resize(count);
   out_d.resize(count);
+  float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
+                 std::numeric_limits<float>::max()};
+  float hi[3] = {-lo[0], -lo[1], -lo[2]};
+  for (size_t i = 0; i < count; ++i)
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], points[3 * i + k]);
+      hi[k] = std::max(hi[k], points[3 * i + k]);
+    }
+  const float extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 1e-30f});
+  std::vector<std::pair<uint32_t, uint32_t>> order(count);
+  for (size_t i = 0; i < count; ++i) order[i] = {morton3(points + 3 * i, lo, 1.f / extent), uint32_t(i)};
+  std::sort(order.begin(), order.end());
   parallelFor(count, threads, [&](size_t begin, size_t end) {
     std::vector<std::pair<float, uint32_t>> stack;
     stack.reserve(128);
     uint32_t hint = kNone;
-    for (size_t i = begin; i < end; ++i) {
+    for (size_t o = begin; o < end; ++o) {
+      const size_t i = order[o].second;
       float d2 = 0.f;
       hint = bvh.nearest(d2, points + 3 * i, hint, stack);
       out_index[i] = hint;
