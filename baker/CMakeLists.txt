@@ -28,6 +28,8 @@ target_sources(fas_baker PRIVATE
   src/representative.cpp
   src/simplify.cpp
   src/bake.cpp
+  src/plot.cpp
+  src/evaluate.cpp
 )
 target_include_directories(fas_baker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

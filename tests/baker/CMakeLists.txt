@@ -9,6 +9,6 @@ target_sources(test_baker PRIVATE test_surfelize.cpp test_texture.cpp test_knn.c
 target_sources(test_baker PRIVATE test_neighbors.cpp test_cost.cpp test_representative.cpp
                                   test_simplify.cpp test_hierarchy_invariants.cpp)
 # Quality metrics, renderer, baselines.
-target_sources(test_baker PRIVATE test_metrics.cpp test_render.cpp test_baselines.cpp)
+target_sources(test_baker PRIVATE test_metrics.cpp test_render.cpp test_baselines.cpp test_plot.cpp test_evaluate.cpp)
 # Real-model checks read their input with the PLY reader.
 target_link_libraries(test_baker PRIVATE fas::formats)
