@@ -119,4 +119,8 @@ bool writePng(const std::string& path, const uint8_t* pixels, uint32_t width, ui
   return writeFileAtomic(path, png.data(), png.size(), error);
 }
 
+bool writePng(const std::string& path, const Image& image, std::string& error) {
+  return writePng(path, image.rgba.data(), image.width, image.height, 4, error);
+}
+
 }  // namespace fas
