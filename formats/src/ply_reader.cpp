@@ -523,7 +523,7 @@ class Reader {
 
  public:
   uint64_t polygons() const { return polygons_; }
-  std::vector<std::string> warnings;  // without the "<name>: " prefix
+  std::vector<std::string> warnings;
 };
 
 bool Reader::checkCount(const Element& e) {
@@ -1017,16 +1017,16 @@ bool readPlyFromMemory(const uint8_t* data, size_t size, const std::string& name
     for (size_t i = 1; i < model.uvs.size(); i += 2) model.uvs[i] = 1.f - model.uvs[i];
   }
   report.warnings = std::move(reader.warnings);
+  // Warnings carry no file name: they sit in the report of that file (as in the other readers).
   auto warn = [&](uint64_t count, const std::string& what) {
-    if (count > 0) report.warnings.push_back(name + ": " + std::to_string(count) + " " + what);
+    if (count > 0) report.warnings.push_back(std::to_string(count) + " " + what);
   };
-  for (std::string& w : report.warnings) w = name + ": " + w;
   warn(stats.normals_zeroed, "zero-length or non-finite normals set to (0, 0, 0) for re-estimation");
   warn(stats.colors_clamped, "color values outside [0, 1] clamped");
   warn(stats.short_faces_dropped, "faces with fewer than 3 vertices dropped");
   warn(stats.degenerate_dropped, "degenerate triangles (repeated vertex index) dropped");
   if (header.texture_comment)
-    report.warnings.push_back(name + ": TextureFile comment ignored (PLY textures are not loaded)");
+    report.warnings.push_back("TextureFile comment ignored (PLY textures are not loaded)");
   if (stats_out) *stats_out = stats;
   return true;
 }

@@ -148,7 +148,7 @@ TEST_CASE("readPlyFromMemory reads every encoding, property order and extra cont
       REQUIRE(r.report.format ==
               std::string(enc == PlyEncoding::kAscii ? "ply-ascii" : enc == PlyEncoding::kBinaryLe ? "ply-binary-le" : "ply-binary-be"));
       REQUIRE(r.report.attributes == std::vector<std::string>{"position", "normal", "color", "radius"});
-      REQUIRE(r.report.warnings == std::vector<std::string>{"t.ply: TextureFile comment ignored (PLY textures are not loaded)"});
+      REQUIRE(r.report.warnings == std::vector<std::string>{"TextureFile comment ignored (PLY textures are not loaded)"});
     }
   }
 }
@@ -237,8 +237,8 @@ TEST_CASE("readPlyFromMemory triangulates faces and strips") {
       REQUIRE(r.report.faces == 3);
       REQUIRE(r.report.triangles == 4);
       REQUIRE(r.report.warnings ==
-              std::vector<std::string>{"t.ply: 1 faces with fewer than 3 vertices dropped",
-                                       "t.ply: 1 degenerate triangles (repeated vertex index) dropped"});
+              std::vector<std::string>{"1 faces with fewer than 3 vertices dropped",
+                                       "1 degenerate triangles (repeated vertex index) dropped"});
     }
     DYNAMIC_SECTION("the face list may be called vertex_index and use any integer types" << " (" << encodingName(enc) << ")") {
       const Result r =
@@ -441,7 +441,7 @@ TEST_CASE("readPlyFromMemory fixes record-level problems with one warning each")
       REQUIRE(r.model.normals == std::vector<float>{0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0});
       REQUIRE(r.stats.normals_zeroed == 3);
       REQUIRE(r.report.warnings ==
-              std::vector<std::string>{"t.ply: 3 zero-length or non-finite normals set to (0, 0, 0) for re-estimation"});
+              std::vector<std::string>{"3 zero-length or non-finite normals set to (0, 0, 0) for re-estimation"});
     }
     DYNAMIC_SECTION("float colors outside [0, 1] are clamped, counted in one line" << " (" << encodingName(enc) << ")") {
       PlyElement e = simpleVertices(2);
@@ -451,7 +451,7 @@ TEST_CASE("readPlyFromMemory fixes record-level problems with one warning each")
       const Result r = readBytes(emitPly({e}, enc));
       REQUIRE(r.ok);
       REQUIRE(r.model.colors == std::vector<float>{1.f, 0.f, fas::srgbToLinear(0.5f), 1.f, 1.f, 0.f});
-      REQUIRE(r.report.warnings == std::vector<std::string>{"t.ply: 3 color values outside [0, 1] clamped"});
+      REQUIRE(r.report.warnings == std::vector<std::string>{"3 color values outside [0, 1] clamped"});
     }
     DYNAMIC_SECTION("an incomplete normal is ignored with a warning" << " (" << encodingName(enc) << ")") {
       PlyElement e = simpleVertices(2);
@@ -460,7 +460,7 @@ TEST_CASE("readPlyFromMemory fixes record-level problems with one warning each")
       const Result r = readBytes(emitPly({e}, enc));
       REQUIRE(r.ok);
       REQUIRE(r.model.normals.empty());
-      REQUIRE(r.report.warnings == std::vector<std::string>{"t.ply: incomplete normal properties ignored"});
+      REQUIRE(r.report.warnings == std::vector<std::string>{"incomplete normal properties ignored"});
     }
   }
   SECTION("binary data after the last element is ignored with a warning") {
@@ -468,14 +468,14 @@ TEST_CASE("readPlyFromMemory fixes record-level problems with one warning each")
     bytes.resize(bytes.size() + 5, 0);
     const Result r = readBytes(bytes);
     REQUIRE(r.ok);
-    REQUIRE(r.report.warnings == std::vector<std::string>{"t.ply: 5 bytes after the last element ignored"});
+    REQUIRE(r.report.warnings == std::vector<std::string>{"5 bytes after the last element ignored"});
   }
   SECTION("ASCII records beyond the header's count are ignored with a warning") {
     const Result r = readText("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                               "property float z\nend_header\n0 1 2\n3 4 5\n \n");
     REQUIRE(r.ok);
     REQUIRE(r.model.positions == std::vector<float>{0, 1, 2});
-    REQUIRE(r.report.warnings == std::vector<std::string>{"t.ply: 8 bytes after the last element ignored"});
+    REQUIRE(r.report.warnings == std::vector<std::string>{"8 bytes after the last element ignored"});
   }
   SECTION("a face element without an index list is ignored with a warning") {
     PlyElement faces{"face", {{"int", "material"}}, {{{1}}, {{2}}}};
@@ -483,7 +483,7 @@ TEST_CASE("readPlyFromMemory fixes record-level problems with one warning each")
     REQUIRE(r.ok);
     REQUIRE(r.model.triangles.empty());
     REQUIRE(r.report.warnings ==
-            std::vector<std::string>{"t.ply: element face has no vertex_indices list; its 2 records are ignored"});
+            std::vector<std::string>{"element face has no vertex_indices list; its 2 records are ignored"});
   }
   SECTION("an empty element without properties is accepted in every encoding [fuzz]") {
     for (PlyEncoding enc : kEncodings) {
