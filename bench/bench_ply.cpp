@@ -5,14 +5,21 @@
 // readPlyFromMemory and prints the median MB/s next to two baselines measured in the same run on
 // the same bytes: a plain memcpy (the memory-bandwidth ceiling) and a naive reader that decodes
 // one property at a time through a per-value type switch. Target: >= 500 MB/s.
+//
+// Wall time and this thread's CPU time are both measured: on a shared, overloaded machine the
+// wall figure mostly measures the scheduler, the CPU-time figure the parser. The load average
+// is printed so the two can be judged.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
+
+#include <stdlib.h>  // getloadavg
 
 #include "fas/data/color.h"
 #include "fas/formats/ply.h"
@@ -22,6 +29,25 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+double threadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+// Wall and CPU seconds of one call.
+struct Timing {
+  double wall, cpu;
+};
+template <class F>
+Timing timeIt(F&& f) {
+  const double c0 = threadCpuSeconds();
+  const auto t0 = Clock::now();
+  f();
+  const auto t1 = Clock::now();
+  return {seconds(t0, t1), threadCpuSeconds() - c0};
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -100,38 +126,39 @@ int main() {
   std::printf("bench_ply: %zu surfels, %.1f MB binary little-endian (31 bytes/record)\n", n, mb);
 
   const int runs = 9;
-  std::vector<double> parse_t, memcpy_t, naive_t;
+  std::vector<double> parse_t, memcpy_t, naive_t, parse_c, memcpy_c, naive_c, ratio_t;
   std::vector<uint8_t> copy(bytes.size());
   fas::InputModel model;
   size_t peak_bytes = 0;
   for (int r = 0; r < runs; ++r) {
-    auto t0 = Clock::now();
-    std::memcpy(copy.data(), bytes.data(), bytes.size());
-    auto t1 = Clock::now();
-    memcpy_t.push_back(seconds(t0, t1));
+    const Timing tm = timeIt([&] { std::memcpy(copy.data(), bytes.data(), bytes.size()); });
     if (copy[size_t(r) * 1000] != bytes[size_t(r) * 1000]) return 3;  // keep the copy observable
 
     fas::ReadReport report;
     std::string error;
-    t0 = Clock::now();
-    const bool ok = fas::readPlyFromMemory(bytes.data(), bytes.size(), "bench.ply", model, report, error);
-    t1 = Clock::now();
+    bool ok = false;
+    const Timing tp =
+        timeIt([&] { ok = fas::readPlyFromMemory(bytes.data(), bytes.size(), "bench.ply", model, report, error); });
     if (!ok || model.vertexCount() != n) {
       std::fprintf(stderr, "parse failed: %s\n", error.c_str());
       return 2;
     }
-    parse_t.push_back(seconds(t0, t1));
     peak_bytes = std::max(peak_bytes, 4 * (model.positions.capacity() + model.normals.capacity() +
                                            model.colors.capacity() + model.radii.capacity() +
                                            model.uvs.capacity()) +
                                           4 * model.triangles.capacity());
 
     std::vector<float> p, nn, rr, cc;
-    t0 = Clock::now();
-    const size_t got = naiveParse(bytes.data(), bytes.size(), header_bytes, n, p, nn, rr, cc);
-    t1 = Clock::now();
+    size_t got = 0;
+    const Timing tn = timeIt([&] { got = naiveParse(bytes.data(), bytes.size(), header_bytes, n, p, nn, rr, cc); });
     if (got != n || p[3 * 12345] != model.positions[3 * 12345] || cc[77] != model.colors[77]) return 4;
-    naive_t.push_back(seconds(t0, t1));
+    memcpy_t.push_back(tm.wall);
+    memcpy_c.push_back(tm.cpu);
+    parse_t.push_back(tp.wall);
+    parse_c.push_back(tp.cpu);
+    naive_t.push_back(tn.wall);
+    naive_c.push_back(tn.cpu);
+    ratio_t.push_back(tm.wall / tp.wall);
   }
   // The reader must have decoded exactly what was written.
   if (std::memcmp(model.positions.data(), cloud.positions.data(), 4 * 3 * n) != 0 ||
@@ -139,13 +166,20 @@ int main() {
     std::fprintf(stderr, "round trip mismatch\n");
     return 5;
   }
-  const double parse_mbs = mb / median(parse_t);
-  const double memcpy_mbs = mb / median(memcpy_t);
-  const double naive_mbs = mb / median(naive_t);
-  std::printf("parse: %.0f MB/s, memcpy: %.0f MB/s, ratio parse/memcpy %.3f (median of %d runs)\n", parse_mbs,
-              memcpy_mbs, parse_mbs / memcpy_mbs, runs);
-  std::printf("naive per-property reader: %.0f MB/s, ratio parse/naive %.2f\n", naive_mbs, parse_mbs / naive_mbs);
-  std::printf("target >= 500 MB/s: %s\n", parse_mbs >= 500.0 ? "met" : "NOT met");
+  double load[1] = {-1.0};
+  getloadavg(load, 1);
+  const double parse_mbs = mb / median(parse_t), parse_cpu = mb / median(parse_c);
+  const double memcpy_mbs = mb / median(memcpy_t), memcpy_cpu = mb / median(memcpy_c);
+  const double naive_mbs = mb / median(naive_t), naive_cpu = mb / median(naive_c);
+  std::printf("load average %.1f; medians of %d runs\n", load[0], runs);
+  std::printf("parse: %.0f MB/s, memcpy: %.0f MB/s, ratio %.3f (wall; median of per-run ratios %.3f)\n", parse_mbs,
+              memcpy_mbs, parse_mbs / memcpy_mbs, median(ratio_t));
+  std::printf("parse: %.0f MB/s, memcpy: %.0f MB/s, ratio %.3f (thread CPU time)\n", parse_cpu, memcpy_cpu,
+              parse_cpu / memcpy_cpu);
+  std::printf("naive per-property reader: %.0f MB/s wall, %.0f MB/s CPU; parse/naive %.2f (wall), %.2f (CPU)\n",
+              naive_mbs, naive_cpu, parse_mbs / naive_mbs, parse_cpu / naive_cpu);
+  std::printf("target >= 500 MB/s: %s (wall), %s (CPU time)\n", parse_mbs >= 500.0 ? "met" : "NOT met",
+              parse_cpu >= 500.0 ? "met" : "NOT met");
   std::printf("InputModel: %.1f bytes/surfel (input file %.1f bytes/surfel)\n", double(peak_bytes) / double(n),
               double(bytes.size()) / double(n));
   return 0;

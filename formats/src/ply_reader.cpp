@@ -320,8 +320,9 @@ enum class Target : uint8_t { kPosition, kNormal, kColor, kRadius, kUv };
 struct Column {
   int prop = -1;            // property index in the element
   Target target = Target::kPosition;
-  float* dst = nullptr;     // first record's destination
+  float* dst = nullptr;     // first record's destination (null on the appending fast path)
   size_t dst_stride = 0;    // floats between records
+  size_t component = 0;     // 0..dst_stride-1
 };
 
 struct VertexLayout {
@@ -447,7 +448,7 @@ class Reader {
     return fail(e.name + " " + std::to_string(i) + ": " + problem);
   }
   bool checkCount(const Element& e);
-  bool setupVertices(const Element& e);
+  bool setupVertices(const Element& e, bool append);
   template <bool Swap>
   bool readBinary(const Element& e);
   template <bool Swap>
@@ -455,7 +456,8 @@ class Reader {
   template <bool Swap, class Sink>
   bool readListsBinary(const Element& e, int list_prop, Sink& sink);
   bool readAscii(const Element& e);
-  bool validate();
+  // Coordinates and radii of vertices [begin, end) (errors), normals (zeroed, counted).
+  bool validate(size_t begin, size_t end);
 
   void addTriangle(uint32_t a, uint32_t b, uint32_t c) {
     if (a == b || b == c || a == c) {
@@ -519,6 +521,7 @@ class Reader {
   uint64_t vertex_count_ = 0;
   std::vector<Column> columns_;
   uint64_t polygons_ = 0;
+  bool vertices_validated_ = false;  // the binary fast path validates block by block
   size_t line_no_ = 0;  // ASCII: number of the line last read (1-based, header included)
 
  public:
@@ -543,7 +546,7 @@ bool Reader::checkCount(const Element& e) {
   return true;
 }
 
-bool Reader::setupVertices(const Element& e) {
+bool Reader::setupVertices(const Element& e, bool append) {
   if (e.count == 0) return fail("no vertices (element vertex has count 0)");
   if (e.count > std::numeric_limits<uint32_t>::max())
     return fail("too many vertices (" + std::to_string(e.count) + "; at most 4294967295)");
@@ -569,26 +572,17 @@ bool Reader::setupVertices(const Element& e) {
   // Counts were checked against the bytes present, so these sizes are backed by real data.
   vertex_count_ = e.count;
   const size_t n = size_t(e.count);
-  model_.positions.resize(3 * n);
-  for (int c = 0; c < 3; ++c)
-    columns_.push_back({l.pos[c], Target::kPosition, model_.positions.data() + c, 3});
-  if (l.normal[0] >= 0) {
-    model_.normals.resize(3 * n);
-    for (int c = 0; c < 3; ++c)
-      columns_.push_back({l.normal[c], Target::kNormal, model_.normals.data() + c, 3});
-  }
-  if (l.color[0] >= 0) {
-    model_.colors.resize(3 * n);
-    for (int c = 0; c < 3; ++c) columns_.push_back({l.color[c], Target::kColor, model_.colors.data() + c, 3});
-  }
-  if (l.radius >= 0) {
-    model_.radii.resize(n);
-    columns_.push_back({l.radius, Target::kRadius, model_.radii.data(), 1});
-  }
-  if (l.uv[0] >= 0) {
-    model_.uvs.resize(2 * n);
-    for (int c = 0; c < 2; ++c) columns_.push_back({l.uv[c], Target::kUv, model_.uvs.data() + c, 2});
-  }
+  auto add = [&](std::vector<float>& v, Target target, const int* props, size_t comps) {
+    if (append) v.reserve(comps * n);
+    else v.resize(comps * n);
+    for (size_t c = 0; c < comps; ++c)
+      columns_.push_back({props[c], target, append ? nullptr : v.data() + c, comps, c});
+  };
+  add(model_.positions, Target::kPosition, l.pos, 3);
+  if (l.normal[0] >= 0) add(model_.normals, Target::kNormal, l.normal, 3);
+  if (l.color[0] >= 0) add(model_.colors, Target::kColor, l.color, 3);
+  if (l.radius >= 0) add(model_.radii, Target::kRadius, &l.radius, 1);
+  if (l.uv[0] >= 0) add(model_.uvs, Target::kUv, l.uv, 2);
   return true;
 }
 
@@ -631,7 +625,15 @@ bool Reader::readVerticesBinary(const Element& e) {
         c += 1;
       }
     }
-    constexpr size_t kBlock = 2048;
+    // Each block is decoded into a small scratch buffer (stays in L1/L2), validated there and
+    // appended, so the output arrays are written once and never zero-filled.
+    constexpr size_t kBlock = 1024;
+    constexpr size_t kScratchBase[5] = {0, 3 * kBlock, 6 * kBlock, 9 * kBlock, 10 * kBlock};
+    std::vector<float> scratch(12 * kBlock);
+    std::vector<float>* outputs[5] = {&model_.positions, &model_.normals, &model_.colors, &model_.radii,
+                                      &model_.uvs};
+    bool present[5] = {};
+    for (const Column& col : columns_) present[size_t(col.target)] = true;
     const uint8_t* base = data_ + pos_;
     for (size_t r0 = 0; r0 < n; r0 += kBlock) {
       const size_t m = std::min(kBlock, n - r0);
@@ -639,7 +641,7 @@ bool Reader::readVerticesBinary(const Element& e) {
       for (const Op& op : ops) {
         const Column& col = columns_[op.first_column];
         const size_t off = offsets[size_t(col.prop)];
-        float* dst = col.dst + r0 * col.dst_stride;
+        float* dst = scratch.data() + kScratchBase[size_t(col.target)] + col.component;
         if (op.count == 3) {
           for (size_t i = 0; i < m; ++i) std::memcpy(dst + 3 * i, src + i * stride + off, 12);
         } else if (col.target == Target::kColor) {
@@ -649,7 +651,15 @@ bool Reader::readVerticesBinary(const Element& e) {
           convertColumnAny<Swap>(e.props[size_t(col.prop)].type, dst, col.dst_stride, src + off, stride, m);
         }
       }
+      static constexpr size_t kComponents[5] = {3, 3, 3, 1, 2};
+      for (size_t t = 0; t < 5; ++t) {
+        if (!present[t]) continue;
+        const float* from = scratch.data() + kScratchBase[t];
+        outputs[t]->insert(outputs[t]->end(), from, from + kComponents[t] * m);
+      }
+      if (!validate(r0, r0 + m)) return false;
     }
+    vertices_validated_ = true;
     pos_ += n * stride;
     return true;
   }
@@ -919,13 +929,12 @@ bool Reader::readBinary(const Element& e) {
   return readListsBinary<Swap>(e, -1, none);
 }
 
-bool Reader::validate() {
-  const size_t n = model_.vertexCount();
+bool Reader::validate(size_t begin, size_t end) {
   const float* p = model_.positions.data();
-  for (size_t i = 0; i < n; ++i)
+  for (size_t i = begin; i < end; ++i)
     if (!std::isfinite(p[3 * i]) || !std::isfinite(p[3 * i + 1]) || !std::isfinite(p[3 * i + 2]))
       return fail("vertex " + std::to_string(i) + ": non-finite coordinate");
-  for (size_t i = 0; i < model_.radii.size(); ++i) {
+  for (size_t i = begin; i < end && !model_.radii.empty(); ++i) {
     const float r = model_.radii[i];
     if (!(std::isfinite(r) && r > 0.f)) {
       char buf[32];
@@ -934,7 +943,7 @@ bool Reader::validate() {
     }
   }
   float* nrm = model_.normals.data();
-  for (size_t i = 0; i < model_.normals.size() / 3; ++i) {
+  for (size_t i = begin; i < end && !model_.normals.empty(); ++i) {
     float* v = nrm + 3 * i;
     const bool finite = std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
     if (!finite || (v[0] == 0.f && v[1] == 0.f && v[2] == 0.f)) {
@@ -951,7 +960,9 @@ bool Reader::run() {
     if (e.name == "vertex") vertex = &e;
   if (!vertex) return fail("no 'vertex' element");
   // Checked against all the data before the arrays are sized; again at its turn below.
-  if (!checkCount(*vertex) || !setupVertices(*vertex)) return false;
+  // Fixed-size binary vertices are appended block by block (no zero-filled arrays first).
+  const bool append = header_.encoding != Encoding::kAscii && vertex->fixed_size;
+  if (!checkCount(*vertex) || !setupVertices(*vertex, append)) return false;
   for (const Element& e : header_.elements) {
     if (e.name == "face" || e.name == "tristrips") {
       int lp = e.find("vertex_indices");
@@ -985,7 +996,7 @@ bool Reader::run() {
     }
     if (trailing) warnings.push_back(std::to_string(size_ - pos_) + " bytes after the last element ignored");
   }
-  return validate();
+  return vertices_validated_ || validate(0, model_.vertexCount());
 }
 
 bool readPlyFromMemory(const uint8_t* data, size_t size, const std::string& name, InputModel& model,
