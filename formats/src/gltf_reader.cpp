@@ -122,8 +122,9 @@ GlbView parseGlb(const uint8_t* data, size_t size, ReadReport& report) {
       // multiple of 4, as the spec does.
       if (chunk_length % 4 != 0)
         fail("GLB: BIN chunk length " + std::to_string(chunk_length) + " is not a multiple of 4");
-      if (offset != 20 + view.json_size)
-        fail("GLB: JSON chunk length " + std::to_string(view.json_size) + " is not padded to 4 bytes");
+      if (view.json_size % 4 != 0)
+        report.warnings.push_back("GLB JSON chunk length " + std::to_string(view.json_size) +
+                                  " is not a multiple of 4 (read anyway)");
       view.bin = payload;
       view.bin_size = chunk_length;
     } else if (chunk_type == kChunkBin) {
@@ -187,6 +188,7 @@ void precheckJson(const Json& root, const GlbView* glb) {
       const std::string where = "buffer " + std::to_string(i);
       if (!b.is_object()) fail(where + " is not an object");
       const uint64_t length = unsignedField(b, "byteLength", 0, where, true);
+      if (length == 0) fail(where + " has byteLength 0 (glTF requires at least 1)");
       const bool has_uri = b.contains("uri");
       if (!has_uri) {
         if (!glb) fail(where + " has no uri (only a GLB may have a buffer without one)");
@@ -208,6 +210,7 @@ void precheckJson(const Json& root, const GlbView* glb) {
       const uint64_t buffer = unsignedField(bv, "buffer", 0, where, true);
       const uint64_t offset = unsignedField(bv, "byteOffset", 0, where);
       const uint64_t length = unsignedField(bv, "byteLength", 0, where, true);
+      if (length == 0) fail(where + " has byteLength 0 (glTF requires at least 1)");
       if (buffer >= buffer_lengths.size())
         fail(where + " refers to buffer " + std::to_string(buffer) + ", but there are " +
              std::to_string(buffer_lengths.size()));
@@ -714,12 +717,14 @@ int32_t Reader::modelImage(int image, const std::string& what) {
 }
 
 Reader::MaterialInfo& Reader::materialInfo(int material) {
+  if (material < -1 || (material >= 0 && size_t(material) >= gltf_.materials.size()))
+    fail("material " + std::to_string(material) + " does not exist (the file has " +
+         std::to_string(gltf_.materials.size()) + ")");
   if (material_infos_.empty()) material_infos_.resize(gltf_.materials.size() + 1);
   MaterialInfo& info = material_infos_[size_t(material + 1)];  // slot 0: no material
   if (info.resolved) return info;
   info.resolved = true;
   if (material < 0) return info;
-  if (size_t(material) >= gltf_.materials.size()) fail("material " + std::to_string(material) + " does not exist");
   const std::string what = "material " + std::to_string(material) +
                            (gltf_.materials[size_t(material)].name.empty() ? "" : " ('" + gltf_.materials[size_t(material)].name + "')");
   const tinygltf::PbrMetallicRoughness& pbr = gltf_.materials[size_t(material)].pbrMetallicRoughness;
@@ -1195,9 +1200,10 @@ std::string translateTinygltfError(const std::string& err, const FileAccess& acc
   const std::string not_found = "File not found : ";
   if (line.rfind(not_found, 0) == 0) {
     const std::string uri = line.substr(not_found.size());
+    const std::string shown = uri.size() > 80 ? uri.substr(0, 77) + "..." : uri;
     for (const std::string& refused : access.refused)
-      if (refused == uri) return "external file '" + uri + "' lies outside the glTF's folder (refused)";
-    return "buffer file '" + uri + "' not found beside the glTF";
+      if (refused == uri) return "external file '" + shown + "' lies outside the glTF's folder (refused)";
+    return "buffer file '" + shown + "' not found beside the glTF";
   }
   if (line.empty()) return "glTF parse error";
   return "glTF parse error: " + line;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "common/data.h"
+#include "common/synthetic.h"
 #include "fas/formats/gltf_reader.h"
 #include "fas/formats/image.h"
 #include "fas/formats/io.h"
@@ -391,6 +392,28 @@ TEST_CASE("readGltfFromMemory") {
     CHECK(model.vertexCount() == 3);
     CHECK(hasWarning(report, "mixes triangles and points"));
   }
+  SECTION("a GLB whose JSON chunk is not padded to 4 bytes reads with a warning") {
+    GltfBuilder b;
+    const int p = b.floats({0, 0, 0, 1, 0, 0, 0, 1, 0}, "VEC3", 3);
+    b.primitive({{"attributes", {{"POSITION", p}}}});
+    Json doc = b.doc;
+    doc["buffers"] = {{{"byteLength", b.bin.size()}}};
+    std::string json = doc.dump();
+    if (json.size() % 4 == 0) json += "\n";
+    std::vector<uint8_t> glb;
+    fas::test::appendU32(glb, 0x46546C67);
+    fas::test::appendU32(glb, 2);
+    fas::test::appendU32(glb, uint32_t(12 + 8 + json.size() + 8 + b.bin.size()));
+    fas::test::appendU32(glb, uint32_t(json.size()));
+    fas::test::appendU32(glb, 0x4E4F534A);
+    glb.insert(glb.end(), json.begin(), json.end());
+    fas::test::appendU32(glb, uint32_t(b.bin.size()));
+    fas::test::appendU32(glb, 0x004E4942);
+    glb.insert(glb.end(), b.bin.begin(), b.bin.end());
+    REQUIRE(read(glb, "mem.glb", model, report, error));
+    CHECK(model.triangleCount() == 1);
+    CHECK(hasWarning(report, "is not a multiple of 4 (read anyway)"));
+  }
   SECTION("degenerate triangles are dropped with a warning") {
     GltfBuilder b;
     const int p = b.floats({0, 0, 0, 1, 0, 0, 0, 1, 0}, "VEC3", 3);
@@ -549,8 +572,63 @@ TEST_CASE("readGltfFromMemory rejects bad input with one line naming the file") 
     REQUIRE(rejects(bytesOf(t.gltf()), "mem.gltf"));
     CHECK_THAT(error, StartsWith("mem.gltf: material 0: image 0: cannot decode image"));
   }
+  SECTION("a primitive material that does not exist") {
+    b.doc["meshes"][0]["primitives"][0]["material"] = 2;
+    REQUIRE(rejects(bytesOf(b.gltf()), "mem.gltf"));
+    CHECK(error == "mem.gltf: material 2 does not exist (the file has 0)");
+  }
+  SECTION("a mode that is not a glTF mode") {
+    b.doc["meshes"][0]["primitives"][0]["mode"] = 7;
+    REQUIRE(rejects(bytesOf(b.gltf()), "mem.gltf"));
+    CHECK(error == "mem.gltf: mesh 0 primitive 0: primitive mode 7 is not a glTF mode");
+  }
+  SECTION("a bufferView of byteLength 0") {
+    b.doc["bufferViews"][0]["byteLength"] = 0;
+    REQUIRE(rejects(bytesOf(b.gltf()), "mem.gltf"));
+    CHECK(error == "mem.gltf: bufferView 0 has byteLength 0 (glTF requires at least 1)");
+  }
   SECTION("an empty input") {
     REQUIRE(rejects({}, "mem.gltf"));
     CHECK(error == "mem.gltf: not a glTF file (empty)");
   }
+}
+
+TEST_CASE("readGltfFromMemory survives random damage") {
+  // Seeded byte damage of a small textured GLB and .gltf: every result is either a one-line error
+  // naming the input, or a model whose indices are in range. Run under ASan/UBSan in CI.
+  const std::vector<uint8_t> glb = texturedQuad(true).glb();
+  const std::vector<uint8_t> gltf = bytesOf(texturedQuad(false).gltf());
+  fas::test::Rng rng(20261213);
+  int ok_count = 0, error_count = 0;
+  for (int round = 0; round < 600; ++round) {
+    std::vector<uint8_t> bytes = round % 2 ? glb : gltf;
+    const int edits = 1 + int(rng.next() % 4);
+    for (int e = 0; e < edits; ++e) {
+      const size_t at = size_t(rng.next() % bytes.size());
+      switch (rng.next() % 4) {
+        case 0: bytes[at] = uint8_t(rng.next()); break;                 // overwrite
+        case 1: bytes[at] ^= uint8_t(1u << (rng.next() % 8)); break;    // flip a bit
+        case 2: bytes.resize(at + 1); break;                            // truncate
+        default: bytes[at] = uint8_t("0123456789{}[]\",:-e."[rng.next() % 20]); break;  // JSON-ish
+      }
+    }
+    fas::InputModel model;
+    fas::ReadReport report;
+    std::string error;
+    if (read(bytes, "damaged", model, report, error)) {
+      ++ok_count;
+      for (uint32_t index : model.triangles) REQUIRE(index < model.vertexCount());
+      for (uint32_t m : model.triangle_materials) REQUIRE(m < model.materials.size());
+      for (const fas::Material& m : model.materials)
+        REQUIRE((m.base_color_image < 0 || size_t(m.base_color_image) < model.images.size()));
+      if (!model.uvs.empty()) REQUIRE(model.uvs.size() == 2 * model.vertexCount());
+    } else {
+      ++error_count;
+      REQUIRE_THAT(error, StartsWith("damaged: "));
+      REQUIRE(error.find('\n') == std::string::npos);
+      REQUIRE(model.positions.empty());
+    }
+  }
+  CHECK(error_count > 100);  // the damage is real
+  CHECK(ok_count + error_count == 600);
 }

@@ -3,10 +3,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
 #include "common/data.h"
+#include "common/synthetic.h"
 #include "fas/data/color.h"
 #include "fas/formats/image.h"
 #include "fas/formats/io.h"
@@ -33,7 +35,7 @@ struct TempDir {
     const std::string p = path + "/" + name;
     std::string error;
     REQUIRE(fas::writeFileAtomic(p, text.data(), text.size(), error));
-    files.push_back(p);
+    if (std::find(files.begin(), files.end(), p) == files.end()) files.push_back(p);
     return p;
   }
   std::string dir(const std::string& name) {
@@ -211,6 +213,19 @@ TEST_CASE("readObj") {
     CHECK(model.vertexCount() == 2);
     CHECK(model.normals == std::vector<float>{0, 0, 1, 0, 1, 0});
   }
+  SECTION("a convex pentagon becomes three triangles of the same total area") {
+    const std::string obj = tmp.write("pent.obj", "v 0 0 0\nv 2 0 0\nv 3 1 0\nv 1 2 0\nv -1 1 0\nf 1 2 3 4 5\n");
+    REQUIRE(fas::readObj(obj, "", model, report, error));
+    REQUIRE(model.triangleCount() == 3);
+    float area = 0;
+    for (size_t t = 0; t < 3; ++t) {
+      const float* a = &model.positions[3 * model.triangles[3 * t]];
+      const float* b = &model.positions[3 * model.triangles[3 * t + 1]];
+      const float* c = &model.positions[3 * model.triangles[3 * t + 2]];
+      area += 0.5f * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
+    }
+    CHECK(area == Approx(5.f));  // shoelace area of the pentagon, counter-clockwise
+  }
   SECTION("a missing .mtl is a warning, not an error") {
     const std::string obj = tmp.write("quad.obj", kQuadObj);
     REQUIRE(fas::readObj(obj, "", model, report, error));
@@ -295,4 +310,43 @@ TEST_CASE("readObj rejects bad input with one line naming the file") {
     REQUIRE_FALSE(fas::readObj(tmp.path + "/none.obj", "", model, report, error));
     CHECK_THAT(error, StartsWith(tmp.path + "/none.obj: cannot open file"));
   }
+}
+
+TEST_CASE("readObj survives random damage") {
+  // Seeded damage of a small OBJ with UVs, normals and faces of several sizes: either a one-line
+  // error or a model with every index in range.
+  const std::string base =
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 1\n"
+      "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nvn 0 0 -1\n"
+      "f 1/1/1 2/2/1 3/3/1 4/4/1\nf 1/1/2 2/2/2 5/3/2\nf -1/-1/-1 -2/-2/-2 -3/-3/-2\n";
+  TempDir tmp;
+  const uint8_t texel[4] = {9, 9, 9, 255};
+  std::vector<uint8_t> png;
+  std::string error;
+  REQUIRE(fas::encodePng(texel, 1, 1, 4, png, error));
+  const std::string texture = tmp.write("t.png", std::string(png.begin(), png.end()));
+  fas::test::Rng rng(7);
+  int errors = 0;
+  for (int round = 0; round < 300; ++round) {
+    std::string text = base;
+    const int edits = 1 + int(rng.next() % 3);
+    for (int e = 0; e < edits; ++e) {
+      const size_t at = size_t(rng.next() % text.size());
+      const char* alphabet = "0123456789-/ .\nvftn#e";
+      text[at] = alphabet[rng.next() % 21];
+    }
+    const std::string path = tmp.write("d.obj", text);
+    fas::InputModel model;
+    fas::ReadReport report;
+    if (fas::readObj(path, round % 2 ? texture : "", model, report, error)) {
+      for (uint32_t index : model.triangles) REQUIRE(index < model.vertexCount());
+      if (!model.uvs.empty()) REQUIRE(model.uvs.size() == 2 * model.vertexCount());
+      if (!model.normals.empty()) REQUIRE(model.normals.size() == 3 * model.vertexCount());
+    } else {
+      ++errors;
+      REQUIRE_THAT(error, StartsWith(path + ": "));
+      REQUIRE(error.find('\n') == std::string::npos);
+    }
+  }
+  CHECK(errors > 30);
 }
