@@ -61,7 +61,9 @@ void KdTree::build(const float* positions, size_t count) {
 
 uint32_t KdTree::buildNode(uint32_t begin, uint32_t end) {
   const uint32_t id = uint32_t(nodes_.size());
-  nodes_.push_back({0.f, 3, begin, end, 0, 0});
+  uint32_t min_index = kNoPoint;
+  for (uint32_t i = begin; i < end; ++i) min_index = std::min(min_index, order_[i]);
+  nodes_.push_back({0.f, 3, begin, end, 0, 0, min_index});
   if (end - begin <= kLeafSize) return id;
   float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (uint32_t i = begin; i < end; ++i) {
@@ -71,10 +73,11 @@ uint32_t KdTree::buildNode(uint32_t begin, uint32_t end) {
       hi[c] = std::max(hi[c], p[c]);
     }
   }
+  // Widest axis. When all points coincide (every extent 0) this is axis 0 and the comparator
+  // below splits by index.
   uint32_t axis = 0;
   for (uint32_t c = 1; c < 3; ++c)
     if (hi[c] - lo[c] > hi[axis] - lo[axis]) axis = c;
-  if (!(hi[axis] > lo[axis])) return id;  // all points coincide: one (possibly large) leaf
   const uint32_t mid = begin + (end - begin) / 2;
   const float* pts = points_.data();
   std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
@@ -124,8 +127,12 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
   stack[top++] = {0, 0.f, {0.f, 0.f, 0.f}};
   while (top > 0) {
     const Pending item = stack[--top];
-    if (item.d2 > best.bound() * kSlack) continue;
+    const float bound = best.bound() * kSlack;
+    if (item.d2 > bound) continue;
     const Node& node = nodes_[item.node];
+    // A subtree at the k-th distance can only contribute by index; skip it when all its indices
+    // are higher than the current k-th candidate's.
+    if (best.size == k && item.d2 >= bound && node.min_index > items[k - 1].index) continue;
     if (node.axis == 3) {
       for (uint32_t i = node.begin; i < node.end; ++i) {
         const uint32_t index = order_[i];
@@ -138,8 +145,10 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
     }
     const uint32_t axis = node.axis;
     const float delta = query[axis] - node.split;
-    const uint32_t near_child = delta < 0.f ? node.left : node.right;
-    const uint32_t far_child = delta < 0.f ? node.right : node.left;
+    // On the plane (delta == 0) both sides are equally near: take the left one, which holds the
+    // lower indices among points on the plane, so that index ties resolve early.
+    const uint32_t near_child = delta <= 0.f ? node.left : node.right;
+    const uint32_t far_child = delta <= 0.f ? node.right : node.left;
     // Far child first on the stack so that the near child is visited first.
     assert(top + 2 <= kStackDepth * 2);
     Pending far_item = item;

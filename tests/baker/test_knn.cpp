@@ -77,17 +77,26 @@ TEST_CASE("knnAll") {
     }
   }
 
-  SECTION("coincident points are each other's nearest at distance zero") {
-    std::vector<float> p(3 * 100, 0.5f);  // all at one place
+  SECTION("coincident points are each other's nearest at distance zero, lowest indices first") {
+    // 30,000 points at one place (a scan's duplicate pixels) plus one far away: the queries must
+    // not scan the whole cluster each (this section would then take minutes).
+    const size_t dup = 30000;
+    std::vector<float> p(3 * dup, 0.5f);
     p.push_back(2.f);
     p.push_back(2.f);
     p.push_back(2.f);
     fas::KdTree tree;
-    tree.build(p.data(), 101);
-    fas::knnAll(nbr, &d2, tree, 3);
+    tree.build(p.data(), dup + 1);
+    REQUIRE(fas::knnAll(nbr, &d2, tree, 3) == 3);
     REQUIRE(nbr[0] == 1);
+    REQUIRE(nbr[1] == 2);
+    REQUIRE(nbr[2] == 3);
     REQUIRE(d2[0] == 0.f);
-    REQUIRE(nbr[100 * 3] == 0);  // the far point's nearest: the lowest index of the cluster
+    REQUIRE(nbr[3 * 5] == 0);
+    REQUIRE(nbr[3 * 5 + 1] == 1);
+    REQUIRE(nbr[3 * 5 + 2] == 2);
+    REQUIRE(nbr[3 * dup] == 0);  // the far point's nearest: the lowest indices of the cluster
+    REQUIRE(nbr[3 * dup + 2] == 2);
   }
 
   SECTION("an empty or single point set has no neighbors") {

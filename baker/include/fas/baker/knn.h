@@ -8,7 +8,11 @@
 //
 // Build: O(n log n) (median splits on the widest axis, leaves of <= kLeafSize points, points
 // copied into leaf order for cache locality). Query: O(log n + k) expected for surface samples.
-// Memory: 16 bytes per point plus 24 bytes per node (about n / 8 nodes).
+// Memory: 16 bytes per point plus 28 bytes per node (about n / 8 nodes).
+//
+// Coincident points: a cell whose points all coincide is still split (by index), and every node
+// knows its lowest index, so a query among thousands of duplicates stays O(k log n) instead of
+// scanning them all (ties at distance 0 are resolved by index without visiting higher ones).
 
 #include <cstddef>
 #include <cstdint>
@@ -48,6 +52,7 @@ class KdTree {
     uint32_t end;
     uint32_t left;   // inner: children (node indices)
     uint32_t right;
+    uint32_t min_index;  // lowest original index below: prunes ties among coincident points
   };
   uint32_t buildNode(uint32_t begin, uint32_t end);
 
