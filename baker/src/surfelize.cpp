@@ -38,7 +38,8 @@ struct ColorPlan {
   bool has_color() const { return vertex_colors || any_texture || any_factor; }
 };
 
-ColorPlan planColors(const InputModel& model, SurfelizeReport& report) {
+// `material_count`: how many of the model's materials can be used (point sets use material 0).
+ColorPlan planColors(const InputModel& model, size_t material_count, SurfelizeReport& report) {
   ColorPlan plan;
   plan.vertex_colors = model.colors.size() == 3 * model.vertexCount() && !model.colors.empty();
   plan.uvs = model.uvs.size() == 2 * model.vertexCount() && !model.uvs.empty();
@@ -46,8 +47,9 @@ ColorPlan planColors(const InputModel& model, SurfelizeReport& report) {
     report.notes.push_back("vertex colors ignored: count does not match the vertices");
   if (!model.uvs.empty() && !plan.uvs)
     report.notes.push_back("uvs ignored: count does not match the vertices");
-  plan.materials.resize(std::max<size_t>(1, model.materials.size()));
-  for (size_t m = 0; m < model.materials.size(); ++m) {
+  material_count = std::min(material_count, model.materials.size());
+  plan.materials.resize(std::max<size_t>(1, material_count));
+  for (size_t m = 0; m < material_count; ++m) {
     const Material& src = model.materials[m];
     MaterialView& dst = plan.materials[m];
     for (int c = 0; c < 3; ++c) dst.factor[c] = src.base_color_factor[c];
@@ -97,7 +99,8 @@ void shade(float out[3], const InputModel& model, const ColorPlan& plan, const M
 }
 
 const MaterialView& materialOf(const InputModel& model, const ColorPlan& plan, size_t triangle) {
-  if (model.triangle_materials.empty()) return plan.materials[0];
+  assert(model.triangle_materials.empty() || model.triangle_materials.size() == model.triangleCount());
+  if (triangle >= model.triangle_materials.size()) return plan.materials[0];
   const uint32_t m = model.triangle_materials[triangle];
   assert(m < plan.materials.size());
   return m < plan.materials.size() ? plan.materials[m] : plan.materials[0];
@@ -305,8 +308,8 @@ void surfelize(SurfelCloud& out, SurfelizeReport& report, const InputModel& mode
   report = SurfelizeReport();
   report.input_vertices = model.vertexCount();
   report.input_triangles = model.triangleCount();
-  const ColorPlan plan = planColors(model, report);
   report.from_mesh = model.isMesh() && !options.ignore_triangles;
+  const ColorPlan plan = planColors(model, report.from_mesh ? model.materials.size() : 1, report);
   if (report.from_mesh) {
     surfelizeMesh(out, report, model, plan, context);
   } else {

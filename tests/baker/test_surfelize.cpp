@@ -181,6 +181,41 @@ TEST_CASE("surfelize") {
     REQUIRE(cloud.colors[2] == Approx(0.f));
   }
 
+  SECTION("each triangle takes its own material") {
+    fas::InputModel m;
+    m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    m.triangles = {0, 1, 2, 0, 1, 2};
+    m.triangle_materials = {1, 0};
+    m.materials.resize(2);
+    m.materials[1].base_color_factor[0] = 0.25f;
+    fas::surfelize(cloud, report, m, options);
+    REQUIRE(cloud.size() == 8);
+    REQUIRE(report.color_source == "material");
+    REQUIRE(cloud.has_color);
+    REQUIRE(cloud.colors[0] == Approx(0.25f));
+    REQUIRE(cloud.colors[3 * 4] == Approx(1.f));
+  }
+
+  SECTION("point colors pass through; a point set without color is geometry only") {
+    const fas::SurfelCloud grid = fas::test::makePlaneGrid(6, 6, 0.1f, 0.075f);
+    fas::InputModel m;
+    m.positions = grid.positions;
+    m.normals = grid.normals;
+    m.radii = grid.radii;
+    fas::surfelize(cloud, report, m, options);
+    REQUIRE_FALSE(report.from_mesh);
+    REQUIRE(report.geometry_only);
+    REQUIRE_FALSE(cloud.has_color);
+    REQUIRE(cloud.colors[7] == fas::kNeutralLinearGray);
+    REQUIRE(cloud.positions == grid.positions);
+    REQUIRE(cloud.radii == grid.radii);
+    for (size_t i = 0; i < m.vertexCount(); ++i) m.colors.insert(m.colors.end(), {0.1f * float(i % 10), 0.5f, 1.f});
+    fas::surfelize(cloud, report, m, options);
+    REQUIRE(cloud.has_color);
+    REQUIRE(report.color_source == "vertex");
+    REQUIRE(cloud.colors == m.colors);
+  }
+
   SECTION("zero-area triangles are skipped and counted") {
     fas::InputModel m;
     m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 2, 0, 0};
