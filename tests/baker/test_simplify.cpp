@@ -1,1 +1,215 @@
+// Behaviour of fas::simplify on small synthetic inputs with known features: even disks on flat
+// regions, color edges and creases kept better than the paper's RAND baseline, alpha as a
+// monotone slider, the zero-cost runaway guard, determinism.
+
 #include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+
+#include "common/synthetic.h"
+#include "fas/baker/cut.h"
+#include "fas/baker/metrics.h"
+#include "fas/baker/simplify.h"
+#include "simplify_checks.h"
+
+using namespace fas;
+using Catch::Detail::Approx;
+
+namespace {
+
+SurfelHierarchy run(const SurfelCloud& s, SimplifyConfig cfg, SimplifyStats* st = nullptr) {
+  SurfelHierarchy h;
+  simplify(h, s, cfg, nullptr, st);
+  return h;
+}
+
+SimplifyConfig cfgWith(CollapseOrder order, float alpha = 0.5f) {
+  SimplifyConfig c = defaultSimplifyConfig();
+  c.order = order;
+  c.alpha = alpha;
+  c.threads = 1;
+  return c;
+}
+
+SurfelCloud levelCloud(const SurfelHierarchy& h, double ratio) {
+  std::vector<uint32_t> cut;
+  cutAfterCollapses(cut, h, collapsesForCount(h, size_t(std::lround(ratio * h.leaf_count))));
+  SurfelCloud c;
+  c.has_color = h.surfels.has_color;
+  for (uint32_t n : cut) {
+    c.positions.insert(c.positions.end(), h.surfels.positions.begin() + 3 * n, h.surfels.positions.begin() + 3 * n + 3);
+    c.normals.insert(c.normals.end(), h.surfels.normals.begin() + 3 * n, h.surfels.normals.begin() + 3 * n + 3);
+    c.colors.insert(c.colors.end(), h.surfels.colors.begin() + 3 * n, h.surfels.colors.begin() + 3 * n + 3);
+    c.radii.push_back(h.surfels.radii[n]);
+  }
+  return c;
+}
+
+double radiusCv(const std::vector<test::Disk>& d) {
+  double m = 0, m2 = 0;
+  for (const auto& x : d) m += x.r, m2 += double(x.r) * x.r;
+  m /= double(d.size()), m2 /= double(d.size());
+  return std::sqrt(std::max(0.0, m2 - m * m)) / m;
+}
+
+// 60 x 60 plane, red for x < 29.5, blue beyond: one straight color edge.
+SurfelCloud edgePlane() {
+  SurfelCloud s = test::makePlaneGrid(60, 60, 1.f, 0.75f);
+  for (size_t i = 0; i < s.size(); ++i) {
+    const bool left = s.positions[3 * i] < 29.5f;
+    s.colors[3 * i + 0] = left ? 0.9f : 0.02f;
+    s.colors[3 * i + 1] = left ? 0.1f : 0.3f;
+    s.colors[3 * i + 2] = left ? 0.05f : 0.9f;
+  }
+  return s;
+}
+
+// A cube with diagonal color stripes: creases and color edges that do not coincide.
+SurfelCloud stripedCube() {
+  SurfelCloud s = test::makeCube(20, 1.f);
+  for (size_t i = 0; i < s.size(); ++i) {
+    const float x = s.positions[3 * i], y = s.positions[3 * i + 1];
+    const bool band = std::fmod(std::fabs(x * 1.5f + y + 10.f), 2.f) < 1.f;
+    s.colors[3 * i + 0] = band ? 0.8f : 0.05f;
+    s.colors[3 * i + 1] = 0.2f;
+    s.colors[3 * i + 2] = band ? 0.1f : 0.7f;
+  }
+  return s;
+}
+
+bool bitIdentical(const SurfelHierarchy& a, const SurfelHierarchy& b) {
+  auto same = [](const auto& x, const auto& y) {
+    return x.size() == y.size() && (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0);
+  };
+  return a.leaf_count == b.leaf_count && same(a.surfels.positions, b.surfels.positions) &&
+         same(a.surfels.normals, b.surfels.normals) && same(a.surfels.radii, b.surfels.radii) &&
+         same(a.surfels.colors, b.surfels.colors) && same(a.parent, b.parent) && same(a.child_offset, b.child_offset) &&
+         same(a.children, b.children) && same(a.error, b.error);
+}
+
+}  // namespace
+
+TEST_CASE("simplify", "[simplify]") {
+  SECTION("a flat single-colored patch collapses to evenly sized disks") {
+    // Equal input radii. A collapse replaces 3-9 grid surfels, so even an ideal greedy tiling
+    // mixes disks of radius ratio ~sqrt(3) (CV ~0.2-0.3); RAND's disks differ by orders of
+    // magnitude (CV 1.7 measured). Bound: 0.4, measured 0.32.
+    const SurfelCloud s = test::makePlaneGrid(50, 50, 1.f, 0.75f);
+    const double cv = radiusCv(test::levelDisks(run(s, cfgWith(CollapseOrder::Cost)), 0.1));
+    const double cv_rand = radiusCv(test::levelDisks(run(s, cfgWith(CollapseOrder::Random)), 0.1));
+    INFO("CV FAS " << cv << " RAND " << cv_rand);
+    REQUIRE(cv < 0.4);
+    REQUIRE(cv_rand > 2 * cv);
+  }
+  SECTION("a sharp color edge is kept better than by RAND at the same count") {
+    const SurfelCloud s = edgePlane();
+    auto near_edge = [&](size_t i) { return std::fabs(s.positions[3 * i] - 29.5f) < 3.f; };
+    for (const double ratio : {0.2, 0.1}) {
+      const auto fas = test::errorsAgainst(s, test::levelDisks(run(s, cfgWith(CollapseOrder::Cost)), ratio), near_edge);
+      const auto rnd = test::errorsAgainst(s, test::levelDisks(run(s, cfgWith(CollapseOrder::Random)), ratio), near_edge);
+      INFO("ratio " << ratio << " color RMSE near the edge: FAS " << fas.color << " RAND " << rnd.color);
+      REQUIRE(fas.color < 0.5 * rnd.color);
+    }
+  }
+  SECTION("cube edges keep their normals better than with RAND") {
+    const SurfelCloud s = test::makeCube(20, 1.f);
+    auto near_crease = [&](size_t i) {
+      int near = 0;
+      for (int a = 0; a < 3; ++a) near += std::fabs(std::fabs(s.positions[3 * i + a]) - 1.f) < 0.25f;
+      return near >= 2;
+    };
+    for (const double ratio : {0.2, 0.1}) {
+      const auto fas = test::errorsAgainst(s, test::levelDisks(run(s, cfgWith(CollapseOrder::Cost)), ratio), near_crease);
+      const auto rnd = test::errorsAgainst(s, test::levelDisks(run(s, cfgWith(CollapseOrder::Random)), ratio), near_crease);
+      INFO("ratio " << ratio << " normal error at the creases [rad]: FAS " << fas.normal << " RAND " << rnd.normal);
+      REQUIRE(fas.normal < 0.5 * rnd.normal);
+    }
+  }
+  SECTION("raising alpha lowers the geometric error and raises the color error (paper Fig. 6)") {
+    const SurfelCloud s = stripedCube();
+    for (const double ratio : {0.2, 0.1}) {
+      test::Errors e[3];
+      const float alphas[3] = {0.f, 0.5f, 1.f};
+      for (int k = 0; k < 3; ++k)
+        e[k] = test::errorsAgainst(s, test::levelDisks(run(s, cfgWith(CollapseOrder::Cost, alphas[k])), ratio));
+      INFO("ratio " << ratio << " geometric " << e[0].geometric << " " << e[1].geometric << " " << e[2].geometric
+                    << " color " << e[0].color << " " << e[1].color << " " << e[2].color);
+      REQUIRE(e[2].geometric < e[0].geometric);
+      REQUIRE(e[2].color > e[0].color);
+      REQUIRE(e[1].geometric <= e[0].geometric);
+      REQUIRE(e[2].geometric <= e[1].geometric);
+      REQUIRE(e[1].color <= e[2].color);
+    }
+  }
+  SECTION("the Robust cost never re-merges a representative at cost 0 and leaves no holes down to 1%") {
+    // Uniform flat single-colored plane with equal radii: every literal cost is 0 (paper-notes 1).
+    const SurfelCloud s = test::makePlaneGrid(50, 50, 1.f, 0.75f);
+    SimplifyStats robust, literal;
+    const SurfelHierarchy h = run(s, cfgWith(CollapseOrder::Cost), &robust);
+    SimplifyConfig lit = literalSimplifyConfig();
+    lit.threads = 1;
+    run(s, lit, &literal);
+    REQUIRE(robust.zero_cost_remerges == 0);
+    REQUIRE(literal.zero_cost_remerges > 0);  // the guard is not vacuous
+    for (const double ratio : {0.5, 0.2, 0.1, 0.05, 0.01}) {
+      SurfelSetError e;
+      MetricsOptions mo;
+      mo.threads = 1;
+      compareSurfelSets(e, s, levelCloud(h, ratio), mo);
+      INFO("ratio " << ratio << " coverage " << e.coverage);
+      REQUIRE(e.coverage >= 0.995);
+    }
+  }
+  SECTION("two runs give bit-identical hierarchies, for any thread count") {
+    const SurfelCloud s = stripedCube();
+    SimplifyConfig c = cfgWith(CollapseOrder::Cost);
+    const SurfelHierarchy a = run(s, c), b = run(s, c);
+    c.threads = 2;
+    const SurfelHierarchy t2 = run(s, c);
+    c.threads = 0;
+    const SurfelHierarchy t0 = run(s, c);
+    REQUIRE(bitIdentical(a, b));
+    REQUIRE(bitIdentical(a, t2));
+    REQUIRE(bitIdentical(a, t0));
+  }
+  SECTION("the seed fixes the Random order and the Eq. 9 samples") {
+    const SurfelCloud s = stripedCube();
+    SimplifyConfig c = cfgWith(CollapseOrder::Random);
+    const SurfelHierarchy a = run(s, c), b = run(s, c);
+    c.seed = 2;
+    const SurfelHierarchy other = run(s, c);
+    REQUIRE(bitIdentical(a, b));
+    REQUIRE_FALSE(bitIdentical(a, other));
+  }
+  SECTION("a geometry-only input uses normals only: alpha changes nothing and no color is sampled") {
+    SurfelCloud s = test::makeTorus(60, 24, 1.f, 0.3f);
+    s.has_color = false;
+    SimplifyStats st;
+    const SurfelHierarchy a = run(s, cfgWith(CollapseOrder::Cost, 0.f), &st);
+    const SurfelHierarchy b = run(s, cfgWith(CollapseOrder::Cost, 1.f));
+    REQUIRE(bitIdentical(a, b));
+    REQUIRE(st.eq9_samples == 0);
+    REQUIRE_FALSE(a.surfels.has_color);
+    for (size_t i = 0; i < a.surfels.colors.size(); ++i) REQUIRE(a.surfels.colors[i] == Approx(kNeutralLinearGray));
+  }
+  SECTION("the statistics count what happened") {
+    const SurfelCloud s = stripedCube();
+    SimplifyStats st;
+    const SurfelHierarchy h = run(s, cfgWith(CollapseOrder::Cost), &st);
+    REQUIRE(st.collapses == h.collapseCount());
+    REQUIRE(st.removed_members == h.children.size());
+    REQUIRE(st.eq9_hits <= st.eq9_samples);
+    REQUIRE(st.eq9_samples > 0);
+    REQUIRE(st.roots == liveCountAfter(h, h.collapseCount()));
+    REQUIRE(st.color_normalizer > 0.f);
+    REQUIRE(st.peak_working_bytes > 0);
+    REQUIRE(st.hierarchy_bytes > 0);
+  }
+  SECTION("all input colors equal: the color normalizer is 0 and g plays no part") {
+    const SurfelCloud s = test::makeCube(12, 1.f);  // neutral gray everywhere
+    SimplifyStats st;
+    run(s, cfgWith(CollapseOrder::Cost), &st);
+    REQUIRE(st.color_normalizer == 0.f);
+  }
+}
