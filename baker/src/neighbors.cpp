@@ -22,11 +22,6 @@ namespace fas {
 namespace {
 constexpr uint32_t kNone = 0xffffffffu;
 
-uint64_t mix64(uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
 }  // namespace
 
 uint32_t resolveThreadCount(uint32_t threads) {
@@ -35,17 +30,21 @@ uint32_t resolveThreadCount(uint32_t threads) {
   return hw == 0 ? 1u : hw;
 }
 
+namespace {
+constexpr uint8_t kNotInserted = 0xff;
+}
+
 void SpatialHash::init(uint32_t capacity_ids, float base_cell, size_t bucket_count_hint) {
   assert(base_cell > 0.f);
   base_cell_ = base_cell;
   size_t buckets = 64;
-  while (buckets < 2 * bucket_count_hint) buckets *= 2;
+  while (buckets < bucket_count_hint + bucket_count_hint / 2) buckets *= 2;
   bucket_mask_ = static_cast<uint32_t>(buckets - 1);
   head_.assign(buckets, kNone);
   next_.assign(capacity_ids, kNone);
   prev_.assign(capacity_ids, kNone);
-  bucket_.assign(capacity_ids, kNone);
-  level_.assign(capacity_ids, 0);
+  level_.assign(capacity_ids, kNotInserted);
+  inserted_ = 0;
   for (int l = 0; l < kMaxLevels; ++l) {
     level_count_[l] = 0;
     max_radius_[l] = 0.f;
@@ -63,10 +62,11 @@ int SpatialHash::levelFor(float r) const {
 }
 
 uint64_t SpatialHash::cellKey(int level, int64_t ix, int64_t iy, int64_t iz) const {
-  uint64_t h = mix64(static_cast<uint64_t>(ix) * 0x9e3779b97f4a7c15ull + static_cast<uint64_t>(level));
-  h = mix64(h ^ (static_cast<uint64_t>(iy) * 0xc2b2ae3d27d4eb4full));
-  h = mix64(h ^ (static_cast<uint64_t>(iz) * 0x165667b19e3779f9ull));
-  return h;
+  // Cells adjacent in x map to adjacent buckets (a query's row of cells is one or two cache
+  // lines); y, z and the level are spread by large odd multipliers. Collisions only add
+  // candidates that the exact test rejects.
+  return static_cast<uint64_t>(ix) + static_cast<uint64_t>(iy) * 0x9e3779b97f4a7c15ull +
+         static_cast<uint64_t>(iz) * 0xc2b2ae3d27d4eb4full + static_cast<uint64_t>(level) * 0x165667b19e3779f9ull;
 }
 
 uint32_t SpatialHash::bucketOf(uint64_t key) const { return static_cast<uint32_t>(key) & bucket_mask_; }
@@ -75,38 +75,48 @@ static inline int64_t cellCoord(float x, float cell) {
   return static_cast<int64_t>(std::floor(static_cast<double>(x) / static_cast<double>(cell)));
 }
 
-void SpatialHash::insert(uint32_t id, const float* positions, const float* radii) {
-  assert(id < bucket_.size() && bucket_[id] == kNone);
-  const float r = radii[id];
-  const int level = levelFor(r);
+uint32_t SpatialHash::bucketOfId(uint32_t id, int level, const float* positions) const {
   const float cell = base_cell_ * std::ldexp(1.f, level);
   const float* p = positions + 3 * size_t(id);
-  const uint32_t b = bucketOf(cellKey(level, cellCoord(p[0], cell), cellCoord(p[1], cell), cellCoord(p[2], cell)));
-  bucket_[id] = b;
+  return bucketOf(cellKey(level, cellCoord(p[0], cell), cellCoord(p[1], cell), cellCoord(p[2], cell)));
+}
+
+void SpatialHash::insert(uint32_t id, const float* positions, const float* radii) {
+  if (id >= level_.size()) {
+    const size_t grown = std::max<size_t>(size_t(id) + 1, level_.size() + level_.size() / 2);
+    next_.resize(grown, kNone);
+    prev_.resize(grown, kNone);
+    level_.resize(grown, kNotInserted);
+  }
+  assert(level_[id] == kNotInserted);
+  const float r = radii[id];
+  const int level = levelFor(r);
+  const uint32_t b = bucketOfId(id, level, positions);
   level_[id] = static_cast<uint8_t>(level);
   prev_[id] = kNone;
   next_[id] = head_[b];
   if (head_[b] != kNone) prev_[head_[b]] = id;
   head_[b] = id;
   ++level_count_[level];
+  ++inserted_;
   max_radius_[level] = std::max(max_radius_[level], r);
 }
 
-void SpatialHash::erase(uint32_t id) {
-  assert(id < bucket_.size() && bucket_[id] != kNone);
-  const uint32_t b = bucket_[id];
+void SpatialHash::erase(uint32_t id, const float* positions) {
+  assert(id < level_.size() && level_[id] != kNotInserted);
   if (prev_[id] != kNone)
     next_[prev_[id]] = next_[id];
   else
-    head_[b] = next_[id];
+    head_[bucketOfId(id, level_[id], positions)] = next_[id];
   if (next_[id] != kNone) prev_[next_[id]] = prev_[id];
-  bucket_[id] = kNone;
   --level_count_[level_[id]];
+  --inserted_;
+  level_[id] = kNotInserted;
 }
 
-size_t SpatialHash::query(std::vector<uint32_t>& out, std::vector<uint32_t>& scratch, const float p[3], float r,
-                          uint32_t exclude, const float* positions, const float* radii) const {
-  scratch.clear();
+size_t SpatialHash::query(std::vector<uint32_t>& out, const float p[3], float r, uint32_t exclude,
+                          const float* positions, const float* radii) const {
+  const size_t base = out.size();
   for (int level = 0; level < kMaxLevels; ++level) {
     if (level_count_[level] == 0) continue;
     const float cell = base_cell_ * std::ldexp(1.f, level);
@@ -120,30 +130,30 @@ size_t SpatialHash::query(std::vector<uint32_t>& out, std::vector<uint32_t>& scr
     }
     // A disk much larger than this level's cells would visit more cells than there are ids: scan
     // the ids instead (same exact test, so the same result).
-    if (cells > static_cast<double>(bucket_.size())) {
-      for (uint32_t j = 0; j < bucket_.size(); ++j)
-        if (bucket_[j] != kNone && level_[j] == level && j != exclude &&
-            disksOverlap(p, r, positions + 3 * size_t(j), radii[j]))
-          scratch.push_back(j);
+    if (cells > static_cast<double>(level_.size())) {
+      for (uint32_t j = 0; j < level_.size(); ++j)
+        if (level_[j] == level && j != exclude && disksOverlap(p, r, positions + 3 * size_t(j), radii[j]))
+          out.push_back(j);
       continue;
     }
     for (int64_t iz = lo[2]; iz <= hi[2]; ++iz)
-      for (int64_t iy = lo[1]; iy <= hi[1]; ++iy)
+      for (int64_t iy = lo[1]; iy <= hi[1]; ++iy) {
+        const uint64_t row = cellKey(level, 0, iy, iz);
         for (int64_t ix = lo[0]; ix <= hi[0]; ++ix) {
-          const uint32_t b = bucketOf(cellKey(level, ix, iy, iz));
+          const uint32_t b = bucketOf(row + static_cast<uint64_t>(ix));
           for (uint32_t j = head_[b]; j != kNone; j = next_[j])
-            if (j != exclude && disksOverlap(p, r, positions + 3 * size_t(j), radii[j])) scratch.push_back(j);
+            if (j != exclude && disksOverlap(p, r, positions + 3 * size_t(j), radii[j])) out.push_back(j);
         }
+      }
   }
-  std::sort(scratch.begin(), scratch.end());
-  scratch.erase(std::unique(scratch.begin(), scratch.end()), scratch.end());
-  out.insert(out.end(), scratch.begin(), scratch.end());
-  return scratch.size();
+  // Two visited cells can share a bucket: sort and drop the duplicates.
+  std::sort(out.begin() + base, out.end());
+  out.erase(std::unique(out.begin() + base, out.end()), out.end());
+  return out.size() - base;
 }
 
 size_t SpatialHash::memoryBytes() const {
-  return head_.capacity() * 4 + next_.capacity() * 4 + prev_.capacity() * 4 + bucket_.capacity() * 4 +
-         level_.capacity();
+  return head_.capacity() * 4 + next_.capacity() * 4 + prev_.capacity() * 4 + level_.capacity();
 }
 
 float suggestedBaseCell(const float* radii, size_t count) {
@@ -170,19 +180,23 @@ void queryAllNeighbors(NeighborLists& out, const SpatialHash& grid, const float*
   std::vector<std::vector<uint32_t>> parts(workers);
   auto work = [&](uint32_t w) {
     const size_t begin = n * w / workers, end = n * (w + 1) / workers;
-    std::vector<uint32_t> scratch;
-    std::vector<uint32_t>& part = parts[w];
+    std::vector<uint32_t>& part = workers == 1 ? out.list : parts[w];
+    part.reserve((end - begin) * 12);
     for (size_t i = begin; i < end; ++i)
-      out.offset[i + 1] = grid.query(part, scratch, positions + 3 * i, radii[i], static_cast<uint32_t>(i), positions, radii);
+      out.offset[i + 1] = grid.query(part, positions + 3 * i, radii[i], static_cast<uint32_t>(i), positions, radii);
   };
   if (workers == 1) {
     work(0);
+    for (size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
+    out.list.shrink_to_fit();
+    return;
   } else {
     std::vector<std::thread> pool;
     for (uint32_t w = 0; w < workers; ++w) pool.emplace_back(work, w);
     for (auto& t : pool) t.join();
   }
   for (size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
+  // Concatenate, freeing each part as soon as it is copied.
   out.list.reserve(out.offset[n]);
   for (auto& part : parts) {
     out.list.insert(out.list.end(), part.begin(), part.end());

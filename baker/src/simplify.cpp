@@ -78,7 +78,12 @@ class Simplifier {
     return {out_.surfels.positions.data(), out_.surfels.normals.data(), out_.surfels.radii.data(),
             out_.surfels.colors.data()};
   }
-  const uint32_t* listOf(uint32_t n) const { return lists_.data() + list_begin_[n]; }
+  static constexpr uint64_t kPoolBit = uint64_t(1) << 63;  // list_begin_ refers to pool_
+  const uint32_t* listOf(uint32_t n) const {
+    const uint64_t b = list_begin_[n];
+    return b & kPoolBit ? pool_.data() + (b & ~kPoolBit) : lists_.data() + b;
+  }
+  bool inPool(uint32_t n) const { return (list_begin_[n] & kPoolBit) != 0; }
   float costOf(const std::vector<uint32_t>& members) const;
   float keyFor(uint32_t node, float cost);
   void push(uint32_t node, float cost) {
@@ -115,8 +120,10 @@ class Simplifier {
   std::vector<uint32_t> list_live_;   // live members in the list (virtual ones excluded)
   std::vector<uint32_t> cost_live_;   // list_live_ when the cost in the heap was computed
   std::vector<uint64_t> initial_offset_;  // CSR offsets of the initial lists (reverse links)
-  std::vector<uint32_t> lists_;       // initial CSR, then the append-only pool
+  std::vector<uint32_t> lists_;       // the initial CSR (also the reverse links of the leaves)
+  std::vector<uint32_t> pool_;        // append-only pool of later lists, compacted
   uint64_t pool_live_ = 0;            // entries of the pool still referenced
+  size_t peak_extra_ = 0;             // transient buffers alive during notePeak()
   std::vector<uint32_t> rev_head_;    // per node: chain of owners that listed it (beyond the CSR)
   std::vector<uint32_t> rev_owner_, rev_next_;
   uint32_t rev_free_ = kNone;
@@ -125,7 +132,7 @@ class Simplifier {
   uint64_t rng_ = 0;                  // Random order keys
   uint32_t stamp_ = 0;
 
-  std::vector<uint32_t> members_, cost_members_, list_, scratch_, rebuild_;
+  std::vector<uint32_t> members_, cost_members_, list_, rebuild_;
 };
 
 float Simplifier::costOf(const std::vector<uint32_t>& members) const {
@@ -163,11 +170,11 @@ void Simplifier::addReverse(uint32_t member, uint32_t owner) {
 }
 
 void Simplifier::setList(uint32_t n, const std::vector<uint32_t>& list) {
-  if (list_begin_[n] >= initial_edges_) pool_live_ -= list_size_[n];
-  list_begin_[n] = lists_.size();
+  if (inPool(n)) pool_live_ -= list_size_[n];
+  list_begin_[n] = kPoolBit | pool_.size();
   list_size_[n] = static_cast<uint32_t>(list.size());
   list_live_[n] = static_cast<uint32_t>(list.size());
-  lists_.insert(lists_.end(), list.begin(), list.end());
+  pool_.insert(pool_.end(), list.begin(), list.end());
   pool_live_ += list.size();
   for (uint32_t m : list) addReverse(m, n);
   ++version_[n];  // older heap entries of n are stale now
@@ -180,37 +187,35 @@ void Simplifier::setList(uint32_t n, const std::vector<uint32_t>& list) {
 
 void Simplifier::rebuildFromGrid(uint32_t n) {
   list_.clear();
-  grid_.query(list_, scratch_, out_.surfels.positions.data() + 3 * size_t(n), out_.surfels.radii[n], n,
+  grid_.query(list_, out_.surfels.positions.data() + 3 * size_t(n), out_.surfels.radii[n], n,
               out_.surfels.positions.data(), out_.surfels.radii.data());
   setList(n, list_);
 }
 
 void Simplifier::maybeCompact() {
-  const uint64_t pool = lists_.size() - initial_edges_;
-  if (pool < (uint64_t(1) << 16) || pool < 2 * pool_live_) return;
-  // Copy the live pool lists, in node order, behind the initial CSR.
+  if (pool_.size() < (size_t(1) << 16) || pool_.size() < 2 * pool_live_) return;
+  // Copy the live lists, in node order, into a fresh pool.
   std::vector<uint32_t> fresh;
-  fresh.reserve(initial_edges_ + 2 * pool_live_ + 1024);
-  fresh.insert(fresh.end(), lists_.begin(), lists_.begin() + initial_edges_);
+  fresh.reserve(pool_live_ + pool_live_ / 2 + 1024);
   const uint32_t nodes = out_.nodeCount();
   for (uint32_t n = 0; n < nodes; ++n) {
-    if (!alive_[n] || list_begin_[n] < initial_edges_) continue;
-    const uint64_t b = list_begin_[n];
-    list_begin_[n] = fresh.size();
-    fresh.insert(fresh.end(), lists_.begin() + b, lists_.begin() + b + list_size_[n]);
+    if (!alive_[n] || !inPool(n)) continue;
+    const uint64_t b = list_begin_[n] & ~kPoolBit;
+    list_begin_[n] = kPoolBit | fresh.size();
+    fresh.insert(fresh.end(), pool_.begin() + b, pool_.begin() + b + list_size_[n]);
   }
+  peak_extra_ = bytesOf(fresh);
   notePeak();
-  lists_.swap(fresh);
-  pool_live_ = lists_.size() - initial_edges_;
+  peak_extra_ = 0;
+  pool_.swap(fresh);
+  pool_live_ = pool_.size();
 }
 
 void Simplifier::notePeak() {
   size_t b = bytesOf(lab_) + bytesOf(alive_) + bytesOf(version_) + bytesOf(mark_) + bytesOf(list_begin_) +
              bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(cost_live_) + bytesOf(initial_offset_) +
-             bytesOf(lists_) + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
-             grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(scratch_) + bytesOf(rebuild_);
-  // The pool being compacted exists twice for a moment.
-  if (lists_.size() > initial_edges_) b += (initial_edges_ + 2 * pool_live_) * 4;
+             bytesOf(lists_) + bytesOf(pool_) + peak_extra_ + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
+             grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(rebuild_);
   st_.peak_working_bytes = std::max(st_.peak_working_bytes, b);
 }
 
@@ -266,7 +271,7 @@ void Simplifier::collapse(uint32_t i) {
   alive_.push_back(1);
   version_.push_back(0);
   mark_.push_back(0);
-  list_begin_.push_back(lists_.size());
+  list_begin_.push_back(kPoolBit | pool_.size());
   list_size_.push_back(0);
   list_live_.push_back(0);
   cost_live_.push_back(0);
@@ -275,8 +280,8 @@ void Simplifier::collapse(uint32_t i) {
   for (uint32_t m : members_) {
     alive_[m] = 0;
     mark_[m] = mark_member;
-    grid_.erase(m);
-    if (list_begin_[m] >= initial_edges_) pool_live_ -= list_size_[m];
+    grid_.erase(m, sc.positions.data());
+    if (inPool(m)) pool_live_ -= list_size_[m];
   }
 
   // Section 5.2: B = union of the members' B_j minus B_i. Live entries only: a surfel removed
@@ -342,7 +347,10 @@ void Simplifier::run() {
   n0_ = static_cast<uint32_t>(in_.size());
   assert(in_.size() < kNoParent / 2);
   has_color_ = in_.has_color;
-  const size_t cap = n0_ == 0 ? 0 : 2 * size_t(n0_) - 1;  // every collapse removes >= 2, adds 1
+  // Every collapse removes >= 2 live surfels and adds 1, so there are at most 2N - 1 nodes; in
+  // practice a collapse replaces 4-8 and the forest has about 1.2 N nodes. Reserve 4/3 N and
+  // let the arrays grow in the rare case beyond (nothing holds raw pointers across a collapse).
+  const size_t cap = n0_ == 0 ? 0 : size_t(n0_) + size_t(n0_) / 3 + 16;
 
   out_ = SurfelHierarchy{};
   out_.leaf_count = n0_;
@@ -491,7 +499,7 @@ void Simplifier::run() {
     for (uint32_t n = 0; n < nodes; ++n) {
       if (!alive_[n]) continue;
       list_.clear();
-      grid_.query(list_, scratch_, out_.surfels.positions.data() + 3 * size_t(n), out_.surfels.radii[n], n,
+      grid_.query(list_, out_.surfels.positions.data() + 3 * size_t(n), out_.surfels.radii[n], n,
                   out_.surfels.positions.data(), out_.surfels.radii.data());
       if (!list_.empty()) {
         ++st_.final_pass_requeues;

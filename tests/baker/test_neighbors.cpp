@@ -70,7 +70,7 @@ TEST_CASE("SpatialHash", "[neighbors]") {
     // Room for 400 more ids; positions must not move while inserted, so reserve.
     s.reserve(n0 + 400);
     SpatialHash grid;
-    grid.init(n0 + 400, suggestedBaseCell(s.radii.data(), n0), n0);
+    grid.init(n0 / 2, suggestedBaseCell(s.radii.data(), n0), n0);  // ids beyond the capacity grow it
     std::vector<uint8_t> in(n0 + 400, 0);
     for (uint32_t i = 0; i < n0; ++i) grid.insert(i, s.positions.data(), s.radii.data()), in[i] = 1;
     test::Rng rng(3);
@@ -78,16 +78,16 @@ TEST_CASE("SpatialHash", "[neighbors]") {
       // Remove two, add one larger (as a collapse does).
       for (int t = 0; t < 2; ++t) {
         const uint32_t victim = uint32_t(rng.next() % (n0 + k));
-        if (in[victim]) grid.erase(victim), in[victim] = 0;
+        if (in[victim]) grid.erase(victim, s.positions.data()), in[victim] = 0;
       }
       test::pushSurfel(s, rng.uniform(), rng.uniform(), rng.uniform(), 0.f, 0.f, 1.f, rng.uniform(0.01f, 0.6f));
       grid.insert(n0 + k, s.positions.data(), s.radii.data());
       in[n0 + k] = 1;
     }
-    std::vector<uint32_t> got, scratch;
+    std::vector<uint32_t> got;
     for (uint32_t q = 0; q < n0 + 400; q += 7) {
       got.clear();
-      grid.query(got, scratch, s.positions.data() + 3 * q, s.radii[q], q, s.positions.data(), s.radii.data());
+      grid.query(got, s.positions.data() + 3 * q, s.radii[q], q, s.positions.data(), s.radii.data());
       std::vector<uint32_t> want;
       for (uint32_t j = 0; j < n0 + 400; ++j) {
         if (!in[j] || j == q) continue;

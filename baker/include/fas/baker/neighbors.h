@@ -28,13 +28,14 @@ class SpatialHash {
   // simultaneously inserted ids.
   void init(uint32_t capacity_ids, float base_cell, size_t bucket_count_hint);
 
+  // Ids may exceed the initial capacity: the per-id arrays grow (amortized).
   void insert(uint32_t id, const float* positions, const float* radii);
-  void erase(uint32_t id);
+  void erase(uint32_t id, const float* positions);
 
   // Appends to `out` every inserted id j != exclude with |p - p_j| < r + r_j, sorted ascending.
-  // Returns the number appended. `scratch` is reused between calls (no allocation when warm).
-  size_t query(std::vector<uint32_t>& out, std::vector<uint32_t>& scratch, const float p[3], float r,
-               uint32_t exclude, const float* positions, const float* radii) const;
+  // Returns the number appended. No allocation once `out` has grown to its working size.
+  size_t query(std::vector<uint32_t>& out, const float p[3], float r, uint32_t exclude, const float* positions,
+               const float* radii) const;
 
   size_t memoryBytes() const;
 
@@ -42,6 +43,7 @@ class SpatialHash {
   static constexpr int kMaxLevels = 32;
   uint64_t cellKey(int level, int64_t ix, int64_t iy, int64_t iz) const;
   uint32_t bucketOf(uint64_t key) const;
+  uint32_t bucketOfId(uint32_t id, int level, const float* positions) const;
   int levelFor(float r) const;
 
   float base_cell_ = 1.f;
@@ -49,8 +51,8 @@ class SpatialHash {
   std::vector<uint32_t> head_;     // per bucket: first id or kNone
   std::vector<uint32_t> next_;     // per id: next id in the bucket chain
   std::vector<uint32_t> prev_;     // per id: previous id (kNone: it is the head)
-  std::vector<uint32_t> bucket_;   // per id: its bucket, kNone when not inserted
-  std::vector<uint8_t> level_;     // per id
+  std::vector<uint8_t> level_;     // per id; kNotInserted when absent
+  size_t inserted_ = 0;
   uint32_t level_count_[kMaxLevels] = {};
   float max_radius_[kMaxLevels] = {};  // largest radius ever inserted per level (conservative reach)
 };
