@@ -141,6 +141,8 @@ int main(int argc, char** argv) {
               meshopt.cpu);
   std::printf("fas simplify, full hierarchy, 1 thread: %.3f s wall, %.3f s cpu, %.0f surfels/s (cpu)\n", one.wall,
               one.cpu, double(n) / one.cpu);
+  std::printf("  phases (cpu): neighbors %.3f s, initial costs %.3f s, collapse loop %.3f s\n",
+              s.cpu_seconds_neighbors, s.cpu_seconds_initial_costs, s.cpu_seconds_collapse);
   std::printf("  phases (wall): neighbors %.3f s, initial costs %.3f s, collapse loop %.3f s\n", s.seconds_neighbors,
               s.seconds_initial_costs, s.seconds_collapse);
   std::printf("  collapses %llu, roots %llu, stale pops %llu, re-costs %llu, virtual rebuilds %llu (isolated %llu),\n"

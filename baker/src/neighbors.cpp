@@ -168,40 +168,89 @@ float suggestedBaseCell(const float* radii, size_t count) {
   return 2.f * median;
 }
 
+void spatialOrder(std::vector<uint32_t>& out, const float* positions, size_t n) {
+  out.resize(n);
+  if (n == 0) return;
+  float lo[3] = {positions[0], positions[1], positions[2]}, hi[3] = {lo[0], lo[1], lo[2]};
+  for (size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], positions[3 * i + a]), hi[a] = std::max(hi[a], positions[3 * i + a]);
+  const double extent = std::max({double(hi[0]) - lo[0], double(hi[1]) - lo[1], double(hi[2]) - lo[2], 1e-30});
+  auto spread = [](uint64_t v) {  // 21 bits -> every third bit
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffull;
+    v = (v | v << 16) & 0x1f0000ff0000ffull;
+    v = (v | v << 8) & 0x100f00f00f00f00full;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+    v = (v | v << 2) & 0x1249249249249249ull;
+    return v;
+  };
+  std::vector<uint64_t> key(n);
+  for (size_t i = 0; i < n; ++i) {
+    uint64_t code = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double t = (double(positions[3 * i + a]) - lo[a]) / extent;
+      code |= spread(static_cast<uint64_t>(std::min(t, 1.0) * 2097151.0)) << a;
+    }
+    // Morton code in the high bits would collide with the index; sort pairs instead.
+    key[i] = code;
+  }
+  for (size_t i = 0; i < n; ++i) out[i] = static_cast<uint32_t>(i);
+  std::sort(out.begin(), out.end(), [&](uint32_t x, uint32_t y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
+}
+
 void queryAllNeighbors(NeighborLists& out, const SpatialHash& grid, const float* positions, const float* radii,
                        size_t n, uint32_t threads) {
-  out.offset.assign(n + 1, 0);
+  out.begin.assign(n, 0);
+  out.count.assign(n, 0);
   out.list.clear();
   if (n == 0) return;
-  // Contiguous chunks, each worker writes its own buffer; concatenated in chunk order, so the
-  // result does not depend on the number of workers.
+  // Queries run in Morton order, so consecutive queries touch the same cells and neighbor
+  // records (the search is memory-bound); lists are stored in that order too.
+  std::vector<uint32_t> order;
+  spatialOrder(order, positions, n);
   const uint32_t workers =
       std::max<uint32_t>(1, std::min<uint32_t>(resolveThreadCount(threads), uint32_t((n + 4095) / 4096)));
-  std::vector<std::vector<uint32_t>> parts(workers);
-  auto work = [&](uint32_t w) {
-    const size_t begin = n * w / workers, end = n * (w + 1) / workers;
-    std::vector<uint32_t>& part = workers == 1 ? out.list : parts[w];
-    part.reserve((end - begin) * 12);
-    for (size_t i = begin; i < end; ++i)
-      out.offset[i + 1] = grid.query(part, positions + 3 * i, radii[i], static_cast<uint32_t>(i), positions, radii);
-  };
   if (workers == 1) {
-    work(0);
-    for (size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
+    out.list.reserve(n * 12);
+    for (const uint32_t i : order) {
+      out.begin[i] = out.list.size();
+      out.count[i] = static_cast<uint32_t>(grid.query(out.list, positions + 3 * size_t(i), radii[i], i, positions, radii));
+    }
     out.list.shrink_to_fit();
     return;
-  } else {
+  }
+  // Several workers: a counting pass, then each worker fills its contiguous range of the order
+  // in place (no second copy of the lists; identical result for any worker count).
+  auto parallel = [&](auto&& body) {
     std::vector<std::thread> pool;
-    for (uint32_t w = 0; w < workers; ++w) pool.emplace_back(work, w);
+    for (uint32_t w = 0; w < workers; ++w)
+      pool.emplace_back([&, w] {
+        std::vector<uint32_t> tmp;
+        body(size_t(n) * w / workers, size_t(n) * (w + 1) / workers, tmp);
+      });
     for (auto& t : pool) t.join();
+  };
+  parallel([&](size_t b, size_t e, std::vector<uint32_t>& tmp) {
+    for (size_t k = b; k < e; ++k) {
+      const uint32_t i = order[k];
+      tmp.clear();
+      out.count[i] = static_cast<uint32_t>(grid.query(tmp, positions + 3 * size_t(i), radii[i], i, positions, radii));
+    }
+  });
+  uint64_t total = 0;
+  for (const uint32_t i : order) {
+    out.begin[i] = total;
+    total += out.count[i];
   }
-  for (size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
-  // Concatenate, freeing each part as soon as it is copied.
-  out.list.reserve(out.offset[n]);
-  for (auto& part : parts) {
-    out.list.insert(out.list.end(), part.begin(), part.end());
-    std::vector<uint32_t>().swap(part);
-  }
+  out.list.resize(total);
+  parallel([&](size_t b, size_t e, std::vector<uint32_t>& tmp) {
+    for (size_t k = b; k < e; ++k) {
+      const uint32_t i = order[k];
+      tmp.clear();
+      grid.query(tmp, positions + 3 * size_t(i), radii[i], i, positions, radii);
+      std::copy(tmp.begin(), tmp.end(), out.list.begin() + out.begin[i]);
+    }
+  });
 }
 
 void buildNeighborLists(NeighborLists& out, const SurfelCloud& cloud, uint32_t threads) {
@@ -214,14 +263,16 @@ void buildNeighborLists(NeighborLists& out, const SurfelCloud& cloud, uint32_t t
 
 void buildNeighborListsBruteForce(NeighborLists& out, const SurfelCloud& cloud) {
   const size_t n = cloud.size();
-  out.offset.assign(n + 1, 0);
+  out.begin.assign(n, 0);
+  out.count.assign(n, 0);
   out.list.clear();
   for (size_t i = 0; i < n; ++i) {
+    out.begin[i] = out.list.size();
     for (size_t j = 0; j < n; ++j)
       if (j != i && disksOverlap(cloud.positions.data() + 3 * i, cloud.radii[i], cloud.positions.data() + 3 * j,
                                  cloud.radii[j]))
         out.list.push_back(static_cast<uint32_t>(j));
-    out.offset[i + 1] = out.list.size();
+    out.count[i] = static_cast<uint32_t>(out.list.size() - out.begin[i]);
   }
 }
 

@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <cassert>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <thread>
 #include <vector>
@@ -45,6 +46,7 @@ constexpr uint32_t kNone = 0xffffffffu;
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double cpuNow() { return double(std::clock()) / CLOCKS_PER_SEC; }
 
 struct HeapEntry {
   float key;
@@ -119,7 +121,8 @@ class Simplifier {
   std::vector<uint32_t> list_size_;
   std::vector<uint32_t> list_live_;   // live members in the list (virtual ones excluded)
   std::vector<uint32_t> cost_live_;   // list_live_ when the cost in the heap was computed
-  std::vector<uint64_t> initial_offset_;  // CSR offsets of the initial lists (reverse links)
+  std::vector<uint64_t> initial_begin_;   // the initial lists in lists_ (reverse links of leaves)
+  std::vector<uint32_t> initial_count_;
   std::vector<uint32_t> lists_;       // the initial CSR (also the reverse links of the leaves)
   std::vector<uint32_t> pool_;        // append-only pool of later lists, compacted
   uint64_t pool_live_ = 0;            // entries of the pool still referenced
@@ -213,7 +216,7 @@ void Simplifier::maybeCompact() {
 
 void Simplifier::notePeak() {
   size_t b = bytesOf(lab_) + bytesOf(alive_) + bytesOf(version_) + bytesOf(mark_) + bytesOf(list_begin_) +
-             bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(cost_live_) + bytesOf(initial_offset_) +
+             bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(cost_live_) + bytesOf(initial_begin_) + bytesOf(initial_count_) +
              bytesOf(lists_) + bytesOf(pool_) + peak_extra_ + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
              grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(rebuild_);
   st_.peak_working_bytes = std::max(st_.peak_working_bytes, b);
@@ -320,7 +323,7 @@ void Simplifier::collapse(uint32_t i) {
   };
   for (uint32_t m : members_) {
     if (m < n0_)
-      for (uint64_t e = initial_offset_[m]; e < initial_offset_[m + 1]; ++e) lose(lists_[e]);
+      for (uint64_t e = initial_begin_[m], end = e + initial_count_[m]; e < end; ++e) lose(lists_[e]);
     uint32_t e = rev_head_[m];
     while (e != kNone) {
       const uint32_t nx = rev_next_[e];
@@ -344,6 +347,7 @@ void Simplifier::collapse(uint32_t i) {
 
 void Simplifier::run() {
   const auto t0 = Clock::now();
+  const double c0 = cpuNow();
   n0_ = static_cast<uint32_t>(in_.size());
   assert(in_.size() < kNoParent / 2);
   has_color_ = in_.has_color;
@@ -388,12 +392,15 @@ void Simplifier::run() {
   {
     NeighborLists nl;
     queryAllNeighbors(nl, grid_, out_.surfels.positions.data(), out_.surfels.radii.data(), n0_, cfg_.threads);
-    initial_offset_ = std::move(nl.offset);
+    initial_begin_ = std::move(nl.begin);
+    initial_count_ = std::move(nl.count);
     lists_ = std::move(nl.list);
   }
   initial_edges_ = lists_.size();
   st_.seconds_neighbors = secondsSince(t0);
+  st_.cpu_seconds_neighbors = cpuNow() - c0;
   const auto t1 = Clock::now();
+  const double c1 = cpuNow();
 
   alive_.reserve(cap);
   alive_.assign(n0_, 1);
@@ -409,8 +416,8 @@ void Simplifier::run() {
   list_begin_.resize(n0_);
   list_size_.resize(n0_);
   for (uint32_t i = 0; i < n0_; ++i) {
-    list_begin_[i] = initial_offset_[i];
-    list_size_[i] = static_cast<uint32_t>(initial_offset_[i + 1] - initial_offset_[i]);
+    list_begin_[i] = initial_begin_[i];
+    list_size_[i] = initial_count_[i];
   }
   list_live_ = list_size_;
   list_live_.reserve(cap);
@@ -430,7 +437,7 @@ void Simplifier::run() {
       for (size_t i = size_t(n0_) * w / workers, e = size_t(n0_) * (w + 1) / workers; i < e; ++i) {
         m.clear();
         m.push_back(static_cast<uint32_t>(i));
-        m.insert(m.end(), lists_.begin() + initial_offset_[i], lists_.begin() + initial_offset_[i + 1]);
+        m.insert(m.end(), lists_.begin() + initial_begin_[i], lists_.begin() + initial_begin_[i] + initial_count_[i]);
         MemberView v = base;
         v.members = m.data();
         v.count = m.size();
@@ -452,7 +459,9 @@ void Simplifier::run() {
   std::make_heap(heap_.begin(), heap_.end(), HeapLater());
   std::vector<float>().swap(cost0);
   st_.seconds_initial_costs = secondsSince(t1);
+  st_.cpu_seconds_initial_costs = cpuNow() - c1;
   const auto t2 = Clock::now();
+  const double c2 = cpuNow();
   notePeak();
 
   uint64_t next_report = 0;
@@ -512,6 +521,7 @@ void Simplifier::run() {
   notePeak();
   for (uint32_t n = 0; n < out_.nodeCount(); ++n) st_.roots += alive_[n];
   st_.seconds_collapse = secondsSince(t2);
+  st_.cpu_seconds_collapse = cpuNow() - c2;
   st_.hierarchy_bytes = bytesOf(out_.surfels.positions) + bytesOf(out_.surfels.normals) +
                         bytesOf(out_.surfels.radii) + bytesOf(out_.surfels.colors) + bytesOf(out_.parent) +
                         bytesOf(out_.error) + bytesOf(out_.child_offset) + bytesOf(out_.children);

@@ -21,6 +21,13 @@ SurfelCloud mixedDisks(int n, uint64_t seed) {
   return s;
 }
 
+bool sameLists(const NeighborLists& a, const NeighborLists& b) {
+  if (a.count != b.count) return false;
+  for (size_t i = 0; i < a.count.size(); ++i)
+    if (!std::equal(a.of(i), a.of(i) + a.count[i], b.of(i))) return false;
+  return true;
+}
+
 }  // namespace
 
 TEST_CASE("buildNeighborLists", "[neighbors]") {
@@ -30,8 +37,7 @@ TEST_CASE("buildNeighborLists", "[neighbors]") {
       NeighborLists fast, slow;
       buildNeighborLists(fast, s, 1);
       buildNeighborListsBruteForce(slow, s);
-      REQUIRE(fast.offset == slow.offset);
-      REQUIRE(fast.list == slow.list);
+      REQUIRE(sameLists(fast, slow));
     }
   }
   SECTION("uses the strict relation: touching disks are not neighbors") {
@@ -41,25 +47,27 @@ TEST_CASE("buildNeighborLists", "[neighbors]") {
     test::pushSurfel(s, -0.999f, 0.f, 0.f, 0.f, 0.f, 1.f, 0.5f);  // just inside
     NeighborLists nl;
     buildNeighborLists(nl, s, 1);
-    REQUIRE(nl.offset == std::vector<uint64_t>{0, 1, 1, 2});
-    REQUIRE(nl.list == std::vector<uint32_t>{2, 0});
+    REQUIRE(nl.count == std::vector<uint32_t>{1, 0, 1});
+    REQUIRE(nl.of(0)[0] == 2);
+    REQUIRE(nl.of(2)[0] == 0);
   }
   SECTION("is identical for any thread count") {
     const SurfelCloud s = mixedDisks(20000, 7);
     NeighborLists one, three;
     buildNeighborLists(one, s, 1);
     buildNeighborLists(three, s, 3);
-    REQUIRE(one.offset == three.offset);
+    REQUIRE(one.begin == three.begin);
+    REQUIRE(one.count == three.count);
     REQUIRE(one.list == three.list);
   }
   SECTION("handles an empty cloud and a single surfel") {
     NeighborLists nl;
     buildNeighborLists(nl, SurfelCloud{}, 1);
-    REQUIRE(nl.offset == std::vector<uint64_t>{0});
+    REQUIRE(nl.count.empty());
     SurfelCloud one;
     test::pushSurfel(one, 0.f, 0.f, 0.f, 0.f, 0.f, 1.f, 1.f);
     buildNeighborLists(nl, one, 1);
-    REQUIRE(nl.offset == std::vector<uint64_t>{0, 0});
+    REQUIRE(nl.count == std::vector<uint32_t>{0});
   }
 }
 

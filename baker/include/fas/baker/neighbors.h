@@ -57,12 +57,18 @@ class SpatialHash {
   float max_radius_[kMaxLevels] = {};  // largest radius ever inserted per level (conservative reach)
 };
 
-// CSR neighbor lists of a whole cloud: the neighbors of i (without i itself) are
-// list[offset[i] .. offset[i+1]), ascending. Symmetric by construction.
+// Neighbor lists of a whole cloud: the neighbors of i (without i itself) are
+// list[begin[i] .. begin[i] + count[i]), ascending. The lists are stored in a spatial order of
+// their owners (not necessarily i order). Symmetric by construction.
 struct NeighborLists {
-  std::vector<uint64_t> offset;  // size + 1
+  std::vector<uint64_t> begin;
+  std::vector<uint32_t> count;
   std::vector<uint32_t> list;
+  const uint32_t* of(size_t i) const { return list.data() + begin[i]; }
 };
+
+// Ids [0, n) sorted by the Morton code of their positions (ties by id).
+void spatialOrder(std::vector<uint32_t>& out, const float* positions, size_t n);
 
 // Suggested finest cell size for a set of radii: twice the median radius (so that most disks
 // of a mesh-sampled or scanned input sit on level 0 and a query visits 8-27 cells).

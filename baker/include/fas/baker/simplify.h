@@ -64,6 +64,9 @@ struct SimplifyStats {
   double seconds_neighbors = 0.0;      // [Units] s, initial neighbor search
   double seconds_initial_costs = 0.0;  // [Units] s, initial costs + heap
   double seconds_collapse = 0.0;       // [Units] s, collapse loop
+  double cpu_seconds_neighbors = 0.0;      // [Units] s of process CPU time (all threads), same phases
+  double cpu_seconds_initial_costs = 0.0;
+  double cpu_seconds_collapse = 0.0;
   uint64_t collapses = 0;
   uint64_t stale_pops = 0;             // heap entries skipped (owner gone or list rebuilt)
   uint64_t cost_refreshes = 0;         // re-queued after a re-cost (refresh_stale_costs)
