@@ -10,3 +10,8 @@ target_include_directories(bench_runtime PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(bench_runtime PRIVATE FAS_DATA_DIR="${FAS_DATA_DIR}")
 target_compile_features(bench_runtime PRIVATE cxx_std_20)
 fas_set_warnings(bench_runtime)
+
+add_executable(bench_simplify bench_simplify.cpp)
+target_link_libraries(bench_simplify PRIVATE fas::baker fas::formats meshoptimizer::meshoptimizer)
+target_compile_definitions(bench_simplify PRIVATE FAS_DATA_DIR="${FAS_DATA_DIR}")
+fas_set_warnings(bench_simplify)

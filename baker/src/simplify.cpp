@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <cassert>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <thread>
 #include <vector>
@@ -45,6 +46,7 @@ constexpr uint32_t kNone = 0xffffffffu;
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double cpuNow() { return double(std::clock()) / CLOCKS_PER_SEC; }
 
 struct HeapEntry {
   float key;
@@ -78,7 +80,12 @@ class Simplifier {
     return {out_.surfels.positions.data(), out_.surfels.normals.data(), out_.surfels.radii.data(),
             out_.surfels.colors.data()};
   }
-  const uint32_t* listOf(uint32_t n) const { return lists_.data() + list_begin_[n]; }
+  static constexpr uint64_t kPoolBit = uint64_t(1) << 63;  // list_begin_ refers to pool_
+  const uint32_t* listOf(uint32_t n) const {
+    const uint64_t b = list_begin_[n];
+    return b & kPoolBit ? pool_.data() + (b & ~kPoolBit) : lists_.data() + b;
+  }
+  bool inPool(uint32_t n) const { return (list_begin_[n] & kPoolBit) != 0; }
   float costOf(const std::vector<uint32_t>& members) const;
   float keyFor(uint32_t node, float cost);
   void push(uint32_t node, float cost) {
@@ -114,9 +121,12 @@ class Simplifier {
   std::vector<uint32_t> list_size_;
   std::vector<uint32_t> list_live_;   // live members in the list (virtual ones excluded)
   std::vector<uint32_t> cost_live_;   // list_live_ when the cost in the heap was computed
-  std::vector<uint64_t> initial_offset_;  // CSR offsets of the initial lists (reverse links)
-  std::vector<uint32_t> lists_;       // initial CSR, then the append-only pool
+  std::vector<uint64_t> initial_begin_;   // the initial lists in lists_ (reverse links of leaves)
+  std::vector<uint32_t> initial_count_;
+  std::vector<uint32_t> lists_;       // the initial CSR (also the reverse links of the leaves)
+  std::vector<uint32_t> pool_;        // append-only pool of later lists, compacted
   uint64_t pool_live_ = 0;            // entries of the pool still referenced
+  size_t peak_extra_ = 0;             // transient buffers alive during notePeak()
   std::vector<uint32_t> rev_head_;    // per node: chain of owners that listed it (beyond the CSR)
   std::vector<uint32_t> rev_owner_, rev_next_;
   uint32_t rev_free_ = kNone;
@@ -125,7 +135,7 @@ class Simplifier {
   uint64_t rng_ = 0;                  // Random order keys
   uint32_t stamp_ = 0;
 
-  std::vector<uint32_t> members_, cost_members_, list_, scratch_, rebuild_;
+  std::vector<uint32_t> members_, cost_members_, list_, rebuild_;
 };
 
 float Simplifier::costOf(const std::vector<uint32_t>& members) const {
@@ -163,11 +173,11 @@ void Simplifier::addReverse(uint32_t member, uint32_t owner) {
 }
 
 void Simplifier::setList(uint32_t n, const std::vector<uint32_t>& list) {
-  if (list_begin_[n] >= initial_edges_) pool_live_ -= list_size_[n];
-  list_begin_[n] = lists_.size();
+  if (inPool(n)) pool_live_ -= list_size_[n];
+  list_begin_[n] = kPoolBit | pool_.size();
   list_size_[n] = static_cast<uint32_t>(list.size());
   list_live_[n] = static_cast<uint32_t>(list.size());
-  lists_.insert(lists_.end(), list.begin(), list.end());
+  pool_.insert(pool_.end(), list.begin(), list.end());
   pool_live_ += list.size();
   for (uint32_t m : list) addReverse(m, n);
   ++version_[n];  // older heap entries of n are stale now
@@ -180,37 +190,35 @@ void Simplifier::setList(uint32_t n, const std::vector<uint32_t>& list) {
 
 void Simplifier::rebuildFromGrid(uint32_t n) {
   list_.clear();
-  grid_.query(list_, scratch_, out_.surfels.positions.data() + 3 * size_t(n), out_.surfels.radii[n], n,
+  grid_.query(list_, out_.surfels.positions.data() + 3 * size_t(n), out_.surfels.radii[n], n,
               out_.surfels.positions.data(), out_.surfels.radii.data());
   setList(n, list_);
 }
 
 void Simplifier::maybeCompact() {
-  const uint64_t pool = lists_.size() - initial_edges_;
-  if (pool < (uint64_t(1) << 16) || pool < 2 * pool_live_) return;
-  // Copy the live pool lists, in node order, behind the initial CSR.
+  if (pool_.size() < (size_t(1) << 16) || pool_.size() < 2 * pool_live_) return;
+  // Copy the live lists, in node order, into a fresh pool.
   std::vector<uint32_t> fresh;
-  fresh.reserve(initial_edges_ + 2 * pool_live_ + 1024);
-  fresh.insert(fresh.end(), lists_.begin(), lists_.begin() + initial_edges_);
+  fresh.reserve(pool_live_ + pool_live_ / 2 + 1024);
   const uint32_t nodes = out_.nodeCount();
   for (uint32_t n = 0; n < nodes; ++n) {
-    if (!alive_[n] || list_begin_[n] < initial_edges_) continue;
-    const uint64_t b = list_begin_[n];
-    list_begin_[n] = fresh.size();
-    fresh.insert(fresh.end(), lists_.begin() + b, lists_.begin() + b + list_size_[n]);
+    if (!alive_[n] || !inPool(n)) continue;
+    const uint64_t b = list_begin_[n] & ~kPoolBit;
+    list_begin_[n] = kPoolBit | fresh.size();
+    fresh.insert(fresh.end(), pool_.begin() + b, pool_.begin() + b + list_size_[n]);
   }
+  peak_extra_ = bytesOf(fresh);
   notePeak();
-  lists_.swap(fresh);
-  pool_live_ = lists_.size() - initial_edges_;
+  peak_extra_ = 0;
+  pool_.swap(fresh);
+  pool_live_ = pool_.size();
 }
 
 void Simplifier::notePeak() {
   size_t b = bytesOf(lab_) + bytesOf(alive_) + bytesOf(version_) + bytesOf(mark_) + bytesOf(list_begin_) +
-             bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(cost_live_) + bytesOf(initial_offset_) +
-             bytesOf(lists_) + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
-             grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(scratch_) + bytesOf(rebuild_);
-  // The pool being compacted exists twice for a moment.
-  if (lists_.size() > initial_edges_) b += (initial_edges_ + 2 * pool_live_) * 4;
+             bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(cost_live_) + bytesOf(initial_begin_) + bytesOf(initial_count_) +
+             bytesOf(lists_) + bytesOf(pool_) + peak_extra_ + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
+             grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(rebuild_);
   st_.peak_working_bytes = std::max(st_.peak_working_bytes, b);
 }
 
@@ -266,7 +274,7 @@ void Simplifier::collapse(uint32_t i) {
   alive_.push_back(1);
   version_.push_back(0);
   mark_.push_back(0);
-  list_begin_.push_back(lists_.size());
+  list_begin_.push_back(kPoolBit | pool_.size());
   list_size_.push_back(0);
   list_live_.push_back(0);
   cost_live_.push_back(0);
@@ -275,8 +283,8 @@ void Simplifier::collapse(uint32_t i) {
   for (uint32_t m : members_) {
     alive_[m] = 0;
     mark_[m] = mark_member;
-    grid_.erase(m);
-    if (list_begin_[m] >= initial_edges_) pool_live_ -= list_size_[m];
+    grid_.erase(m, sc.positions.data());
+    if (inPool(m)) pool_live_ -= list_size_[m];
   }
 
   // Section 5.2: B = union of the members' B_j minus B_i. Live entries only: a surfel removed
@@ -315,7 +323,7 @@ void Simplifier::collapse(uint32_t i) {
   };
   for (uint32_t m : members_) {
     if (m < n0_)
-      for (uint64_t e = initial_offset_[m]; e < initial_offset_[m + 1]; ++e) lose(lists_[e]);
+      for (uint64_t e = initial_begin_[m], end = e + initial_count_[m]; e < end; ++e) lose(lists_[e]);
     uint32_t e = rev_head_[m];
     while (e != kNone) {
       const uint32_t nx = rev_next_[e];
@@ -339,10 +347,14 @@ void Simplifier::collapse(uint32_t i) {
 
 void Simplifier::run() {
   const auto t0 = Clock::now();
+  const double c0 = cpuNow();
   n0_ = static_cast<uint32_t>(in_.size());
   assert(in_.size() < kNoParent / 2);
   has_color_ = in_.has_color;
-  const size_t cap = n0_ == 0 ? 0 : 2 * size_t(n0_) - 1;  // every collapse removes >= 2, adds 1
+  // Every collapse removes >= 2 live surfels and adds 1, so there are at most 2N - 1 nodes; in
+  // practice a collapse replaces 4-8 and the forest has about 1.2 N nodes. Reserve 4/3 N and
+  // let the arrays grow in the rare case beyond (nothing holds raw pointers across a collapse).
+  const size_t cap = n0_ == 0 ? 0 : size_t(n0_) + size_t(n0_) / 3 + 16;
 
   out_ = SurfelHierarchy{};
   out_.leaf_count = n0_;
@@ -380,12 +392,15 @@ void Simplifier::run() {
   {
     NeighborLists nl;
     queryAllNeighbors(nl, grid_, out_.surfels.positions.data(), out_.surfels.radii.data(), n0_, cfg_.threads);
-    initial_offset_ = std::move(nl.offset);
+    initial_begin_ = std::move(nl.begin);
+    initial_count_ = std::move(nl.count);
     lists_ = std::move(nl.list);
   }
   initial_edges_ = lists_.size();
   st_.seconds_neighbors = secondsSince(t0);
+  st_.cpu_seconds_neighbors = cpuNow() - c0;
   const auto t1 = Clock::now();
+  const double c1 = cpuNow();
 
   alive_.reserve(cap);
   alive_.assign(n0_, 1);
@@ -401,8 +416,8 @@ void Simplifier::run() {
   list_begin_.resize(n0_);
   list_size_.resize(n0_);
   for (uint32_t i = 0; i < n0_; ++i) {
-    list_begin_[i] = initial_offset_[i];
-    list_size_[i] = static_cast<uint32_t>(initial_offset_[i + 1] - initial_offset_[i]);
+    list_begin_[i] = initial_begin_[i];
+    list_size_[i] = initial_count_[i];
   }
   list_live_ = list_size_;
   list_live_.reserve(cap);
@@ -422,7 +437,7 @@ void Simplifier::run() {
       for (size_t i = size_t(n0_) * w / workers, e = size_t(n0_) * (w + 1) / workers; i < e; ++i) {
         m.clear();
         m.push_back(static_cast<uint32_t>(i));
-        m.insert(m.end(), lists_.begin() + initial_offset_[i], lists_.begin() + initial_offset_[i + 1]);
+        m.insert(m.end(), lists_.begin() + initial_begin_[i], lists_.begin() + initial_begin_[i] + initial_count_[i]);
         MemberView v = base;
         v.members = m.data();
         v.count = m.size();
@@ -444,7 +459,9 @@ void Simplifier::run() {
   std::make_heap(heap_.begin(), heap_.end(), HeapLater());
   std::vector<float>().swap(cost0);
   st_.seconds_initial_costs = secondsSince(t1);
+  st_.cpu_seconds_initial_costs = cpuNow() - c1;
   const auto t2 = Clock::now();
+  const double c2 = cpuNow();
   notePeak();
 
   uint64_t next_report = 0;
@@ -491,7 +508,7 @@ void Simplifier::run() {
     for (uint32_t n = 0; n < nodes; ++n) {
       if (!alive_[n]) continue;
       list_.clear();
-      grid_.query(list_, scratch_, out_.surfels.positions.data() + 3 * size_t(n), out_.surfels.radii[n], n,
+      grid_.query(list_, out_.surfels.positions.data() + 3 * size_t(n), out_.surfels.radii[n], n,
                   out_.surfels.positions.data(), out_.surfels.radii.data());
       if (!list_.empty()) {
         ++st_.final_pass_requeues;
@@ -504,6 +521,7 @@ void Simplifier::run() {
   notePeak();
   for (uint32_t n = 0; n < out_.nodeCount(); ++n) st_.roots += alive_[n];
   st_.seconds_collapse = secondsSince(t2);
+  st_.cpu_seconds_collapse = cpuNow() - c2;
   st_.hierarchy_bytes = bytesOf(out_.surfels.positions) + bytesOf(out_.surfels.normals) +
                         bytesOf(out_.surfels.radii) + bytesOf(out_.surfels.colors) + bytesOf(out_.parent) +
                         bytesOf(out_.error) + bytesOf(out_.child_offset) + bytesOf(out_.children);
