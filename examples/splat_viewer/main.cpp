@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
   const glm::vec3 direction = glm::normalize(glm::vec3(0.2f, -0.7f, 0.7f));
   const glm::vec3 light = glm::normalize(glm::vec3(0.4f, -0.3f, 0.85f));
   const float fov = 0.9f;
-  const float distances[] = {4000.f, 1500.f, 600.f, 250.f, 100.f};
+  const float distances[] = {2500.f, 1200.f, 600.f, 250.f, 100.f};
   uint32_t previous_count = 0;
   bool ok = true;
   for (int f = 0; f < 5; ++f) {

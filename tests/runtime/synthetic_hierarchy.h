@@ -102,8 +102,14 @@ inline void finishBottomUp(SyntheticHierarchy& s, bool with_surfels) {
       const float* nn = &s.normals[3 * i];
       const float len = std::sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
       for (int k = 0; k < 3; ++k) s.normals[3 * i + k] /= len > 0.f ? len : 1.f;
-      // Area-preserving merge of two disks.
-      s.radii[i] = std::sqrt(s.radii[c0] * s.radii[c0] + s.radii[c1] * s.radii[c1]);
+      // The disk covering both children's disks (no holes when a renderer draws the cut).
+      float cover = 0.f;
+      for (const uint32_t ch : {c0, c1}) {
+        const float dx = s.positions[3 * ch] - s.positions[3 * i], dy = s.positions[3 * ch + 1] - s.positions[3 * i + 1],
+                    dz = s.positions[3 * ch + 2] - s.positions[3 * i + 2];
+        cover = std::max(cover, std::sqrt(dx * dx + dy * dy + dz * dz) + s.radii[ch]);
+      }
+      s.radii[i] = cover;
     }
   }
 }
