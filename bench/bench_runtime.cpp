@@ -3,12 +3,13 @@
 // indices: the memory-bandwidth floor of producing the list). Target: <= 2 ns per selected
 // surfel on one core (a 300k cut in < 1 ms).
 //
-// Hierarchies: a synthetic 10M-leaf binary hierarchy over a height-field grid (built here),
-// and, when the data folder is present, Igea as paper-style surfels (~1.07M, 4 per triangle)
-// with a kd-split binary hierarchy over them (a stand-in with the real surfel distribution
-// until baked assets with the collapse hierarchy are available).
+// Hierarchies: a synthetic 10M-leaf binary hierarchy over a height-field grid (built here);
+// when the data folder is present, Igea as paper-style surfels (~1.07M, 4 per triangle) baked
+// in-process (surfelize + simplify + buildBakedAsset: the real collapse hierarchy) or, with
+// --kd-igea, a kd-split binary hierarchy over the same surfels (fast stand-in); and any baked
+// asset given with --asset (read with the formats asset reader).
 //
-// Usage: bench_runtime [--leaves N] [--no-igea] [--data DIR]
+// Usage: bench_runtime [--leaves N] [--no-igea] [--kd-igea] [--data DIR] [--asset FILE]
 
 #include <algorithm>
 #include <chrono>
@@ -26,6 +27,17 @@
 
 #include "fas/baker/surfelize.h"
 #include "fas/formats/model_reader.h"
+// The bake pipeline and the asset reader arrived on main after this bench; without them the
+// bench falls back to the kd stand-in and refuses --asset.
+#if __has_include("fas/baker/simplify.h") && __has_include("fas/baker/bake.h")
+#include "fas/baker/bake.h"
+#include "fas/baker/simplify.h"
+#define FAS_BENCH_HAS_BAKE 1
+#endif
+#if __has_include("fas/formats/asset_reader.h")
+#include "fas/formats/asset_reader.h"
+#define FAS_BENCH_HAS_ASSET_READER 1
+#endif
 #include "fas/runtime/select.h"
 #include "runtime/synthetic_hierarchy.h"
 
@@ -200,18 +212,63 @@ void benchHierarchy(const char* name, const HierarchyView& v, const float center
   }
 }
 
+#ifdef FAS_BENCH_HAS_BAKE
+HierarchyView viewOf(const fas::BakedAsset& a, std::vector<float>& level_error, std::vector<uint32_t>& level_size) {
+  level_error.clear();
+  level_size.clear();
+  for (const auto& l : a.levels) {
+    level_error.push_back(l.geometric_error);
+    level_size.push_back(uint32_t(l.nodes.size()));
+  }
+  HierarchyView v;
+  v.version = fas::rt::kHierarchyVersion;
+  v.node_count = uint32_t(a.parent.size());
+  v.leaf_count = a.leaf_count;
+  v.root_count = a.root_count;
+  v.parent = a.parent.data();
+  v.first_child = a.first_child.data();
+  v.child_count = a.child_count.data();
+  v.step = a.step.data();
+  v.error = a.error.data();
+  v.bounds = a.bounds.data();
+  v.level_count = uint32_t(level_error.size());
+  v.level_error = level_error.data();
+  v.level_size = level_size.data();
+  return v;
+}
+#endif
+
+bool validView(const HierarchyView& v, const char* name) {
+  std::vector<uint8_t> scratch(fas::rt::validateScratchBound(v.node_count));
+  const Status s = fas::rt::validateHierarchy(v, scratch.data(), scratch.size());
+  if (s != Status::Ok) std::printf("%s: hierarchy rejected: %s\n", name, fas::rt::statusString(s));
+  return s == Status::Ok;
+}
+
+void benchView(const char* name, const HierarchyView& v) {
+  if (!validView(v, name)) return;
+  float sphere[4];
+  fas::rt::modelBoundingSphere(sphere, v);
+  std::vector<uint32_t> targets;
+  for (const uint32_t t : {10'000u, 100'000u, 300'000u, 1'000'000u})
+    if (t <= v.leaf_count / 2) targets.push_back(t);
+  benchHierarchy(name, v, sphere, 2.f * sphere[3], targets);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   uint64_t leaves = 10'000'000;
-  bool igea = true;
+  bool igea = true, kd_igea = false;
+  std::string asset_path;
   std::string data_dir = FAS_DATA_DIR;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--leaves") && i + 1 < argc) leaves = std::strtoull(argv[++i], nullptr, 10);
     else if (!std::strcmp(argv[i], "--no-igea")) igea = false;
+    else if (!std::strcmp(argv[i], "--kd-igea")) kd_igea = true;
+    else if (!std::strcmp(argv[i], "--asset") && i + 1 < argc) asset_path = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data_dir = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_runtime [--leaves N] [--no-igea] [--data DIR]\n");
+      std::fprintf(stderr, "usage: bench_runtime [--leaves N] [--no-igea] [--kd-igea] [--data DIR] [--asset FILE]\n");
       return 1;
     }
   }
@@ -239,12 +296,42 @@ int main(int argc, char** argv) {
     fas::SurfelizeReport sr;
     const auto a = Clock::now();
     fas::surfelize(surfels, sr, model, fas::SurfelizeOptions{});
-    const auto h = fas::test::makeKdHierarchy(surfels.positions.data(), surfels.radii.data(),
-                                              uint32_t(surfels.size()));
-    std::printf("\nIgea: %zu surfels (surfelize + kd hierarchy %.2f s)\n", surfels.size(), seconds(a, Clock::now()));
-    float sphere[4];
-    fas::rt::modelBoundingSphere(sphere, h.view());
-    benchHierarchy("Igea surfels, kd hierarchy", h.view(), sphere, 2.f * sphere[3], {10'000, 100'000, 300'000});
+#ifndef FAS_BENCH_HAS_BAKE
+    if (!kd_igea) std::printf("\nIgea: the bake pipeline is not in this build; using the kd stand-in\n");
+    kd_igea = true;
+#endif
+    if (kd_igea) {
+      const auto h = fas::test::makeKdHierarchy(surfels.positions.data(), surfels.radii.data(),
+                                                uint32_t(surfels.size()));
+      std::printf("\nIgea: %zu surfels (surfelize + kd hierarchy %.2f s)\n", surfels.size(), seconds(a, Clock::now()));
+      benchView("Igea surfels, kd hierarchy (stand-in)", h.view());
+    }
+#ifdef FAS_BENCH_HAS_BAKE
+    else {
+      fas::SurfelHierarchy forest;
+      fas::simplify(forest, surfels, fas::defaultSimplifyConfig());
+      fas::BakedAsset baked;
+      fas::buildBakedAsset(baked, forest, fas::defaultLevelConfig());
+      std::printf("\nIgea: %zu surfels (surfelize + simplify + bake %.1f s)\n", surfels.size(), seconds(a, Clock::now()));
+      std::vector<float> le;
+      std::vector<uint32_t> ls;
+      benchView("Igea surfels, baked collapse hierarchy", viewOf(baked, le, ls));
+    }
+#endif
+  }
+  if (!asset_path.empty()) {
+#ifndef FAS_BENCH_HAS_ASSET_READER
+    std::printf("\n--asset: the asset reader is not in this build\n");
+    return 2;
+#else
+    fas::ReadAsset read;
+    std::string error;
+    if (!fas::readAsset(asset_path, read, error)) {
+      std::printf("\n%s\n", error.c_str());
+      return 2;
+    }
+    benchView(asset_path.c_str(), read.view());
+#endif
   }
   return 0;
 }
