@@ -2,9 +2,9 @@
 
 # engine_integration: load-time validation and per-frame level + cut selection (runtime only).
 add_executable(engine_integration engine_integration/main.cpp)
-target_link_libraries(engine_integration PRIVATE fas::runtime)
+# fas::formats only for reading a baked file (--asset); the per-frame path is fas::runtime alone.
+target_link_libraries(engine_integration PRIVATE fas::runtime fas::formats)
 target_include_directories(engine_integration PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_compile_features(engine_integration PRIVATE cxx_std_17)
 fas_set_warnings(engine_integration)
 
 # splat_viewer: CPU splat renderer over the continuous cut with morphing, PNG frames.

@@ -6,11 +6,13 @@
 //               continuous cut with morph factors (for engines drawing the node pool), into the
 //               buffers from load time: nothing is allocated per frame.
 //
-// The asset here is a synthetic hierarchy built in memory (1M leaves on a height field); an
-// engine would point the view at the arrays its own glTF loader read from a baked asset.
-// The camera flies from far to near; each frame prints the level, the cut size and the time.
+// The asset is a baked file read with the formats asset reader (--asset FILE), or else a
+// synthetic hierarchy built in memory (1M leaves on a height field). An engine with its own
+// glTF loader points the view at the FAS_surfel_hierarchy accessors it read instead; only
+// fas::runtime is needed at run time. The camera flies from far to near; each frame prints the
+// level, the cut size and the time.
 //
-// Usage: engine_integration [--leaves N] [--frames F]
+// Usage: engine_integration [--asset FILE] [--leaves N] [--frames F]
 
 #include <chrono>
 #include <cmath>
@@ -21,24 +23,54 @@
 
 #include "fas/runtime/select.h"
 #include "runtime/synthetic_hierarchy.h"
+#if __has_include("fas/formats/asset_reader.h")
+#include "fas/formats/asset_reader.h"
+#define FAS_EXAMPLE_HAS_ASSET_READER 1
+#endif
+#include <string>
 
 int main(int argc, char** argv) {
   uint32_t leaves = 1u << 20, frames = 40;
+  std::string asset_path;
   for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--asset") && i + 1 < argc) {
+      asset_path = argv[++i];
+      continue;
+    }
     if (!std::strcmp(argv[i], "--leaves") && i + 1 < argc) leaves = uint32_t(std::strtoul(argv[++i], nullptr, 10));
     else if (!std::strcmp(argv[i], "--frames") && i + 1 < argc) frames = uint32_t(std::strtoul(argv[++i], nullptr, 10));
     else {
-      std::fprintf(stderr, "usage: engine_integration [--leaves N] [--frames F]\n");
+      std::fprintf(stderr, "usage: engine_integration [--asset FILE] [--leaves N] [--frames F]\n");
       return 1;
     }
   }
   if (frames < 2) frames = 2;
 
   // --- load time ---------------------------------------------------------------------------
-  const uint32_t side = uint32_t(std::ceil(std::sqrt(double(leaves))));
-  const auto asset = fas::test::makeGridHierarchy(side, side, 128, 10.f);
-  const fas::rt::HierarchyView view = asset.view();
-  fas::rt::HierarchyArraySizes sizes = fas::rt::requiredArraySizes(view);  // a loader: accessor counts
+  fas::test::SyntheticHierarchy synthetic;
+  fas::rt::HierarchyView view;
+#ifdef FAS_EXAMPLE_HAS_ASSET_READER
+  fas::ReadAsset read;  // owns the arrays the view points at
+#endif
+  if (!asset_path.empty()) {
+#ifdef FAS_EXAMPLE_HAS_ASSET_READER
+    std::string error;
+    if (!fas::readAsset(asset_path, read, error)) {
+      std::fprintf(stderr, "%s\n", error.c_str());
+      return 2;
+    }
+    view = read.view();
+#else
+    std::fprintf(stderr, "--asset: this build has no asset reader\n");
+    return 1;
+#endif
+  } else {
+    const uint32_t side = uint32_t(std::ceil(std::sqrt(double(leaves))));
+    synthetic = fas::test::makeGridHierarchy(side, side, 128, 10.f);
+    view = synthetic.view();
+  }
+  // A loader passes the element counts of the accessors it read; here they are exact.
+  const fas::rt::HierarchyArraySizes sizes = fas::rt::requiredArraySizes(view);
   std::vector<uint8_t> validate_scratch(fas::rt::validateScratchBound(view.node_count));
   const fas::rt::Status valid =
       fas::rt::validateHierarchy(view, sizes, validate_scratch.data(), validate_scratch.size());
@@ -57,7 +89,7 @@ int main(int argc, char** argv) {
   fas::rt::modelBoundingSphere(model_sphere, view);
   std::printf("asset: %u nodes, %u leaves, %u levels; model sphere radius %.1f\n", view.node_count,
               view.leaf_count, view.level_count, model_sphere[3]);
-  std::printf("%5s %10s %5s %10s %10s %8s %9s\n", "frame", "distance", "level", "level size", "cut", "morph<1",
+  std::printf("%5s %10s %5s %10s %10s %8s %9s\n", "frame", "distance", "level", "level size", "cut", "mean t",
               "ms/frame");
 
   // --- per frame -----------------------------------------------------------------------------
@@ -88,10 +120,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "frame %u: %s\n", f, fas::rt::statusString(s));
       return 3;
     }
-    uint32_t morphing = 0;
-    for (uint32_t i = 0; i < out.count; ++i) morphing += morph[i] < 1.f ? 1u : 0u;
-    std::printf("%5u %10.1f %5u %10u %10u %8u %9.3f\n", f, distance, level, view.level_size[level], out.count,
-                morphing, ms);
+    double mean_t = 0.0;  // the renderer draws lerp(parent, node, t) per node
+    for (uint32_t i = 0; i < out.count; ++i) mean_t += morph[i];
+    mean_t /= out.count ? out.count : 1;
+    std::printf("%5u %10.1f %5u %10u %10u %8.3f %9.3f\n", f, distance, level, view.level_size[level], out.count,
+                mean_t, ms);
   }
   return 0;
 }
