@@ -230,10 +230,13 @@ inline bool before(const HeapEntry& a, const HeapEntry& b) {
   return a.key > b.key || (a.key == b.key && a.node < b.node);
 }
 
+// A 4-ary heap: half the depth of a binary one, and a node's children share a cache line.
+constexpr uint32_t kHeapArity = 4;
+
 void heapPush(HeapEntry* heap, uint32_t& size, HeapEntry e) {
   uint32_t i = size++;
   while (i > 0) {
-    const uint32_t parent = (i - 1) / 2;
+    const uint32_t parent = (i - 1) / kHeapArity;
     if (!before(e, heap[parent])) break;
     heap[i] = heap[parent];
     i = parent;
@@ -245,12 +248,15 @@ void heapPop(HeapEntry* heap, uint32_t& size) {
   const HeapEntry last = heap[--size];
   uint32_t i = 0;
   for (;;) {
-    uint32_t child = 2 * i + 1;
-    if (child >= size) break;
-    if (child + 1 < size && before(heap[child + 1], heap[child])) ++child;
-    if (!before(heap[child], last)) break;
-    heap[i] = heap[child];
-    i = child;
+    const uint32_t first = kHeapArity * i + 1;
+    if (first >= size) break;
+    const uint32_t end = std::min(first + kHeapArity, size);
+    uint32_t best = first;
+    for (uint32_t c = first + 1; c < end; ++c)
+      if (before(heap[c], heap[best])) best = c;
+    if (!before(heap[best], last)) break;
+    heap[i] = heap[best];
+    i = best;
   }
   if (size) heap[i] = last;
 }
@@ -263,12 +269,11 @@ Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, 
   // A node that is visible goes to the output if it needs no refinement, else to the heap.
   auto place = [&](uint32_t n) -> bool {
     ++visited;
-    const float proj = projected(p, v, n);
-    if (v.child_count[n] == 0 || !needsRefine(p, v, n)) {
+    if (!needsRefine(p, v, n)) {
       if (count == capacity) return false;
       out.nodes[count++] = n;
     } else {
-      heapPush(heap, heap_size, HeapEntry{proj, n});
+      heapPush(heap, heap_size, HeapEntry{projected(p, v, n), n});
     }
     return true;
   };
