@@ -375,11 +375,13 @@ struct Coherent {
   CutOutput& out;
   uint32_t* front;
   uint32_t fronts = 0;
+  uint32_t front_capacity;  // a front of a valid state never fills it; a corrupted one may
   uint32_t* ring;
   uint32_t ring_capacity;
   uint32_t visited = 0;
 
   bool emit(uint32_t n, Eval e) {
+    if (fronts == front_capacity) return false;
     if (e == Eval::Culled) {
       front[fronts++] = n | kFlag;
       return true;
@@ -474,7 +476,8 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   const Status os = checkOutput(out, scratch, scratch_bytes, v);
   if (os != Status::Ok) return os;
 
-  Coherent co{v, p, out, state.spare, 0, static_cast<uint32_t*>(scratch), v.leaf_count, 0};
+  void* aligned = alignUp(scratch, alignof(uint32_t), scratch_bytes);
+  Coherent co{v, p, out, state.spare, 0, state.capacity, static_cast<uint32_t*>(aligned), v.leaf_count, 0};
   // One-entry cache: consecutive front nodes are often siblings sharing a parent.
   uint32_t cached_node = kNoNode;
   Eval cached_eval = Eval::Select;
@@ -486,14 +489,15 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
     }
     return cached_eval;
   };
-  bool ok = true;
+  bool ok = true, bad_state = false;
   for (uint32_t i = 0; i < state.count && ok; ++i) {
     if (i + kPrefetchDistance < state.count) {
       const uint32_t ahead = state.front[i + kPrefetchDistance] & kIndex;
       if (ahead < v.node_count) prefetchNode(v, ahead);
     }
     const uint32_t n = state.front[i] & kIndex;
-    if (n >= v.node_count) {
+    if (n >= v.node_count) {  // the caller's state memory was overwritten
+      bad_state = true;
       ok = false;
       break;
     }
@@ -526,7 +530,7 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   if (!ok) {
     state.count = 0;
     out.count = 0;
-    return Status::BufferTooSmall;
+    return bad_state ? Status::BadParams : Status::BufferTooSmall;
   }
   std::swap(state.front, state.spare);
   state.count = co.fronts;

@@ -331,6 +331,22 @@ TEST_CASE("selectCutCoherent") {
     REQUIRE(coherent.state.count == 0);
     REQUIRE(coherent.sorted(coherent.coherent(v, params(48, 40, 31))) == roots.sorted(roots.cut(v, params(48, 40, 31))));
   }
+  SECTION("a corrupted state gives a status or a valid cut, never a crash") {
+    Rng rng{5};
+    for (int trial = 0; trial < 50; ++trial) {
+      coherent.coherent(v, params(48, 40, 30));
+      // Overwrite part of the front with random entries (duplicates, ancestors, bad indices).
+      for (uint32_t k = 0; k < coherent.state.count; k += 1 + uint32_t(rng.uniform(0, 8)))
+        coherent.state.front[k] = uint32_t(rng.uniform(0, float(v.node_count) * 1.1f)) | (trial % 2 ? 0x80000000u : 0u);
+      CutOutput o = coherent.output(true);
+      const Status s = fas::rt::selectCutCoherent(o, coherent.state, v, params(48, 40, 29), coherent.scratch.data(),
+                                                  coherent.scratch.size());
+      REQUIRE((s == Status::Ok || s == Status::BufferTooSmall || s == Status::BadParams));
+      REQUIRE(o.count <= o.capacity);
+      coherent.state.count = 0;  // the documented way to restart
+      REQUIRE(coherent.sorted(coherent.coherent(v, params(48, 40, 29))) == roots.sorted(roots.cut(v, params(48, 40, 29))));
+    }
+  }
   SECTION("a state too small for the hierarchy is reported") {
     CutState small;
     std::vector<uint32_t> memory(4);
