@@ -230,10 +230,13 @@ inline bool before(const HeapEntry& a, const HeapEntry& b) {
   return a.key > b.key || (a.key == b.key && a.node < b.node);
 }
 
+// A 4-ary heap: half the depth of a binary one, and a node's children share a cache line.
+constexpr uint32_t kHeapArity = 4;
+
 void heapPush(HeapEntry* heap, uint32_t& size, HeapEntry e) {
   uint32_t i = size++;
   while (i > 0) {
-    const uint32_t parent = (i - 1) / 2;
+    const uint32_t parent = (i - 1) / kHeapArity;
     if (!before(e, heap[parent])) break;
     heap[i] = heap[parent];
     i = parent;
@@ -245,12 +248,15 @@ void heapPop(HeapEntry* heap, uint32_t& size) {
   const HeapEntry last = heap[--size];
   uint32_t i = 0;
   for (;;) {
-    uint32_t child = 2 * i + 1;
-    if (child >= size) break;
-    if (child + 1 < size && before(heap[child + 1], heap[child])) ++child;
-    if (!before(heap[child], last)) break;
-    heap[i] = heap[child];
-    i = child;
+    const uint32_t first = kHeapArity * i + 1;
+    if (first >= size) break;
+    const uint32_t end = std::min(first + kHeapArity, size);
+    uint32_t best = first;
+    for (uint32_t c = first + 1; c < end; ++c)
+      if (before(heap[c], heap[best])) best = c;
+    if (!before(heap[best], last)) break;
+    heap[i] = heap[best];
+    i = best;
   }
   if (size) heap[i] = last;
 }
@@ -263,12 +269,11 @@ Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, 
   // A node that is visible goes to the output if it needs no refinement, else to the heap.
   auto place = [&](uint32_t n) -> bool {
     ++visited;
-    const float proj = projected(p, v, n);
-    if (v.child_count[n] == 0 || !needsRefine(p, v, n)) {
+    if (!needsRefine(p, v, n)) {
       if (count == capacity) return false;
       out.nodes[count++] = n;
     } else {
-      heapPush(heap, heap_size, HeapEntry{proj, n});
+      heapPush(heap, heap_size, HeapEntry{projected(p, v, n), n});
     }
     return true;
   };
@@ -370,11 +375,13 @@ struct Coherent {
   CutOutput& out;
   uint32_t* front;
   uint32_t fronts = 0;
+  uint32_t front_capacity;  // a front of a valid state never fills it; a corrupted one may
   uint32_t* ring;
   uint32_t ring_capacity;
   uint32_t visited = 0;
 
   bool emit(uint32_t n, Eval e) {
+    if (fronts == front_capacity) return false;
     if (e == Eval::Culled) {
       front[fronts++] = n | kFlag;
       return true;
@@ -469,7 +476,8 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   const Status os = checkOutput(out, scratch, scratch_bytes, v);
   if (os != Status::Ok) return os;
 
-  Coherent co{v, p, out, state.spare, 0, static_cast<uint32_t*>(scratch), v.leaf_count, 0};
+  void* aligned = alignUp(scratch, alignof(uint32_t), scratch_bytes);
+  Coherent co{v, p, out, state.spare, 0, state.capacity, static_cast<uint32_t*>(aligned), v.leaf_count, 0};
   // One-entry cache: consecutive front nodes are often siblings sharing a parent.
   uint32_t cached_node = kNoNode;
   Eval cached_eval = Eval::Select;
@@ -481,14 +489,15 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
     }
     return cached_eval;
   };
-  bool ok = true;
+  bool ok = true, bad_state = false;
   for (uint32_t i = 0; i < state.count && ok; ++i) {
     if (i + kPrefetchDistance < state.count) {
       const uint32_t ahead = state.front[i + kPrefetchDistance] & kIndex;
       if (ahead < v.node_count) prefetchNode(v, ahead);
     }
     const uint32_t n = state.front[i] & kIndex;
-    if (n >= v.node_count) {
+    if (n >= v.node_count) {  // the caller's state memory was overwritten
+      bad_state = true;
       ok = false;
       break;
     }
@@ -521,7 +530,7 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   if (!ok) {
     state.count = 0;
     out.count = 0;
-    return Status::BufferTooSmall;
+    return bad_state ? Status::BadParams : Status::BufferTooSmall;
   }
   std::swap(state.front, state.spare);
   state.count = co.fronts;
