@@ -10,3 +10,9 @@ target_include_directories(bench_runtime PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(bench_runtime PRIVATE FAS_DATA_DIR="${FAS_DATA_DIR}")
 target_compile_features(bench_runtime PRIVATE cxx_std_20)
 fas_set_warnings(bench_runtime)
+
+# bench_quality: the paper's quality claims on the real models (scripts/quality.sh -> docs/quality.md).
+add_executable(bench_quality quality/quality_main.cpp)
+target_link_libraries(bench_quality PRIVATE fas::baker fas::formats)
+target_compile_features(bench_quality PRIVATE cxx_std_20)
+fas_set_warnings(bench_quality)

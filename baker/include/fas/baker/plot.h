@@ -31,7 +31,8 @@ struct PlotOptions {
 void drawPlot(Image& out, const std::vector<PlotSeries>& series, const PlotOptions& options);
 
 // Draws `text` with its top-left corner at (x, y), glyphs 5x7 pixels times `scale`, 1 pixel
-// (times scale) apart. Letters are drawn upper-case; characters without a glyph draw as '?'.
+// (times scale) apart. Letters are drawn upper-case (but for a lower-case x, for "x100"); characters
+// without a glyph draw as '?'.
 void drawText(Image& image, int x, int y, const std::string& text, const uint8_t rgb[3], int scale = 1);
 
 // Width in pixels of drawText's output.

@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "fas/data/model.h"
-#include "fas/formats/png_writer.h"
 
 namespace fas {
 
@@ -33,7 +32,6 @@ bool readImage(const std::string& path, Image& image, std::string& error);
 bool encodePng(const uint8_t* pixels, uint32_t width, uint32_t height, int channels,
                std::vector<uint8_t>& png, std::string& error);
 // encodePng + writeFileAtomic: no partial file on failure. Errors are "<path>: <problem>".
-// (For a whole fas::Image, png_writer.h has encodePng(out, image, ...) and writePng(path, image).)
 bool writePng(const std::string& path, const uint8_t* pixels, uint32_t width, uint32_t height,
               int channels, std::string& error);
 
