@@ -15,3 +15,9 @@ add_executable(bench_simplify bench_simplify.cpp)
 target_link_libraries(bench_simplify PRIVATE fas::baker fas::formats meshoptimizer::meshoptimizer)
 target_compile_definitions(bench_simplify PRIVATE FAS_DATA_DIR="${FAS_DATA_DIR}")
 fas_set_warnings(bench_simplify)
+
+# bench_quality: the paper's quality claims on the real models (scripts/quality.sh -> docs/quality.md).
+add_executable(bench_quality quality/quality_main.cpp)
+target_link_libraries(bench_quality PRIVATE fas::baker fas::formats)
+target_compile_features(bench_quality PRIVATE cxx_std_20)
+fas_set_warnings(bench_quality)
