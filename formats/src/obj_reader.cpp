@@ -13,7 +13,6 @@
 #include <cfloat>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 #include <string_view>
 
@@ -148,11 +147,15 @@ class MtlReader : public tinyobj::MaterialReader {
   bool operator()(const std::string& name, std::vector<tinyobj::material_t>* materials,
                   std::map<std::string, int>* names, std::string* warn, std::string* err) override {
     const std::string path = joinPath(dir_, name);
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-      if (warn) *warn += "material file '" + name + "' not found\n";
+    // Through readFileBytes, which takes regular files only: fuzzing found that an ifstream on
+    // "mtllib /dev/zero" (or a FIFO) made tinyobjloader read one endless line, until out of memory.
+    std::vector<uint8_t> bytes;
+    std::string read_error;
+    if (!readFileBytes(path, bytes, read_error)) {
+      if (warn) *warn += "material file '" + name + "' not found (or not a regular file)\n";
       return false;
     }
+    std::istringstream in(std::string(bytes.begin(), bytes.end()));
     tinyobj::LoadMtl(names, materials, &in, warn, err);
     if (loaded_.empty()) loaded_ = path;
     return true;
