@@ -714,12 +714,15 @@ int32_t Reader::modelImage(int image, const std::string& what) {
 }
 
 Reader::MaterialInfo& Reader::materialInfo(int material) {
+  // Range first (fuzzing found a primitive naming a material past the end, or below -1,
+  // indexing material_infos_ out of bounds).
+  if (material < -1 || (material >= 0 && size_t(material) >= gltf_.materials.size()))
+    fail("material " + std::to_string(material) + " does not exist");
   if (material_infos_.empty()) material_infos_.resize(gltf_.materials.size() + 1);
   MaterialInfo& info = material_infos_[size_t(material + 1)];  // slot 0: no material
   if (info.resolved) return info;
   info.resolved = true;
   if (material < 0) return info;
-  if (size_t(material) >= gltf_.materials.size()) fail("material " + std::to_string(material) + " does not exist");
   const std::string what = "material " + std::to_string(material) +
                            (gltf_.materials[size_t(material)].name.empty() ? "" : " ('" + gltf_.materials[size_t(material)].name + "')");
   const tinygltf::PbrMetallicRoughness& pbr = gltf_.materials[size_t(material)].pbrMetallicRoughness;
@@ -775,10 +778,10 @@ Reader::MaterialInfo& Reader::materialInfo(int material) {
 }
 
 int32_t Reader::modelMaterial(int material, bool textured) {
+  const MaterialInfo& info = materialInfo(material);  // checks the index before it is used as a key
   if (material_map_.empty()) material_map_.assign(2 * (gltf_.materials.size() + 1), -1);
   const size_t key = 2 * size_t(material + 1) + (textured ? 1 : 0);
   if (material_map_[key] < 0) {
-    const MaterialInfo& info = materialInfo(material);
     Material m = info.material;
     m.base_color_image = textured ? modelImage(info.gltf_image, info.what) : -1;
     material_map_[key] = int32_t(model_.materials.size());
@@ -816,6 +819,19 @@ Transform makeTransform(const Mat4& w) {
                          b * f - c * e, -(a * f - c * d), a * e - b * d};
   for (int k = 0; k < 9; ++k) t.n[k] = cof[k] / det;
   return t;
+}
+
+// Appends the transformed position of one vertex. Fuzzing found that finite positions under a
+// finite but huge node scale (1e30 on two nested nodes) overflow float to Inf; that is an
+// error here rather than an Inf handed to the baker.
+void pushTransformed(std::vector<float>& out, const Transform& xf, const float* p, size_t k, const std::string& what) {
+  const double x = p[0], y = p[1], z = p[2];
+  for (int r = 0; r < 3; ++r) {
+    const float value = float(xf.m[r * 4] * x + xf.m[r * 4 + 1] * y + xf.m[r * 4 + 2] * z + xf.m[r * 4 + 3]);
+    if (!std::isfinite(value))
+      fail(what + ": POSITION of vertex " + std::to_string(k) + " is not finite after the node transform (it overflows float)");
+    out.push_back(value);
+  }
 }
 
 void Reader::readTriangles(const Instance& inst, int prim_index, bool want_normals, bool want_colors, bool want_uvs) {
@@ -864,11 +880,8 @@ void Reader::readTriangles(const Instance& inst, int prim_index, bool want_norma
   }
   const int32_t material = modelMaterial(prim.material, textured);
 
-  for (size_t k = 0; k < n; ++k) {
-    const double x = positions[3 * k], y = positions[3 * k + 1], z = positions[3 * k + 2];
-    for (int r = 0; r < 3; ++r)
-      model_.positions.push_back(float(xf.m[r * 4] * x + xf.m[r * 4 + 1] * y + xf.m[r * 4 + 2] * z + xf.m[r * 4 + 3]));
-  }
+  for (size_t k = 0; k < n; ++k)
+    pushTransformed(model_.positions, xf, &positions[3 * k], k, what);
   if (want_normals) {
     const auto it = prim.attributes.find("NORMAL");
     std::vector<float> normals;
@@ -1008,8 +1021,7 @@ void Reader::readPoints(const Instance& inst, int prim_index, bool want_normals,
   for (uint32_t k : order) {
     const double x = positions[3 * k], y = positions[3 * k + 1], z = positions[3 * k + 2];
     if (!std::isfinite(x + y + z)) fail(what + ": POSITION of vertex " + std::to_string(k) + " is not finite (NaN or Inf)");
-    for (int r = 0; r < 3; ++r)
-      model_.positions.push_back(float(xf.m[r * 4] * x + xf.m[r * 4 + 1] * y + xf.m[r * 4 + 2] * z + xf.m[r * 4 + 3]));
+    pushTransformed(model_.positions, xf, &positions[3 * k], k, what);
     if (want_normals) {
       double out[3] = {0, 0, 0};
       if (!normals.empty()) {
@@ -1038,7 +1050,11 @@ void Reader::readPoints(const Instance& inst, int prim_index, bool want_normals,
     if (want_radii) {
       const float r = radii[k];
       if (!std::isfinite(r)) fail(what + ": _RADIUS of vertex " + std::to_string(k) + " is not finite");
-      model_.radii.push_back(float(double(r) * xf.radius_scale));
+      // Fuzzing found: a huge node scale turns a finite radius into Inf.
+      const float scaled = float(double(r) * xf.radius_scale);
+      if (!std::isfinite(scaled))
+        fail(what + ": _RADIUS of vertex " + std::to_string(k) + " is not finite after the node transform (it overflows float)");
+      model_.radii.push_back(scaled);
     }
   }
   report_.vertices += n;
@@ -1189,6 +1205,25 @@ std::string baseDirOf(const std::string& name) {
   return name.substr(0, slash);
 }
 
+// tinygltf quotes a buffer's whole data URI when it cannot decode it ("Failed to decode 'uri' :
+// data:...;base64,<megabytes> in Buffer"); fuzzing showed such one-line errors megabytes long.
+// Keeps the media type and the length only.
+std::string shortenDataUris(std::string line) {
+  size_t at = 0;
+  while ((at = line.find("data:", at)) != std::string::npos) {
+    size_t end = line.find_first_of(" '\"", at);
+    if (end == std::string::npos) end = line.size();
+    const size_t comma = line.find(',', at);
+    if (comma != std::string::npos && comma < end && end - comma > 33) {
+      const std::string summary = "...(" + std::to_string(end - comma - 1) + " characters)";
+      line.replace(comma + 1, end - comma - 1, summary);
+      end = comma + 1 + summary.size();
+    }
+    at = end;
+  }
+  return line;
+}
+
 // Rewords tinygltf's first error line when it is about a file fas looked for.
 std::string translateTinygltfError(const std::string& err, const FileAccess& access) {
   const std::string line = firstLine(err);
@@ -1200,7 +1235,7 @@ std::string translateTinygltfError(const std::string& err, const FileAccess& acc
     return "buffer file '" + uri + "' not found beside the glTF";
   }
   if (line.empty()) return "glTF parse error";
-  return "glTF parse error: " + line;
+  return "glTF parse error: " + shortenDataUris(line);
 }
 
 }  // namespace
