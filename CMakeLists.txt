@@ -38,6 +38,9 @@ endif()
 if(FAS_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+if(FAS_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
+endif()
 
 # find_package(fas) support for engine builds.
 include(CMakePackageConfigHelpers)

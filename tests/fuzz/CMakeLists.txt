@@ -1,0 +1,39 @@
+# libFuzzer targets (FAS_BUILD_FUZZERS=ON, clang only). scripts/fuzz.sh configures a separate
+# build folder with clang, builds these and runs them; docs/reliability.md has the results.
+#
+# The fas libraries of this configuration are instrumented for coverage (fuzzer-no-link) and
+# built with AddressSanitizer + UBSan; each target links them with the fuzzer runtime.
+# tinygltf and tinyobjloader are prebuilt system libraries: not instrumented, so libFuzzer sees
+# no coverage inside them, but a crash inside them still stops the run.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "FAS_BUILD_FUZZERS needs clang (configure with CC=clang CXX=clang++)")
+endif()
+
+set(FAS_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers of the fuzz build")
+set(_fas_fuzz_flags -fsanitize=${FAS_FUZZ_SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+
+foreach(lib fas_runtime fas_formats fas_baker)
+  if(TARGET ${lib})
+    target_compile_options(${lib} PRIVATE ${_fas_fuzz_flags} -fsanitize=fuzzer-no-link)
+  endif()
+endforeach()
+
+# fas_add_fuzzer(name SOURCES ... LIBS ...)
+function(fas_add_fuzzer name)
+  cmake_parse_arguments(F "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${F_SOURCES})
+  target_link_libraries(${name} PRIVATE ${F_LIBS})
+  target_compile_options(${name} PRIVATE ${_fas_fuzz_flags} -fsanitize=fuzzer)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,${FAS_FUZZ_SANITIZERS})
+  target_compile_features(${name} PRIVATE cxx_std_20)
+  fas_set_warnings(${name})
+  set_property(GLOBAL APPEND PROPERTY FAS_FUZZERS ${name})
+endfunction()
+
+fas_add_fuzzer(fuzz_ply SOURCES fuzz_ply.cpp LIBS fas::formats)
+fas_add_fuzzer(fuzz_gltf SOURCES fuzz_gltf.cpp LIBS fas::formats)
+fas_add_fuzzer(fuzz_obj SOURCES fuzz_obj.cpp LIBS fas::formats)
+fas_add_fuzzer(fuzz_hierarchy SOURCES fuzz_hierarchy.cpp LIBS fas::runtime fas::data)
+
+get_property(_fas_fuzzers GLOBAL PROPERTY FAS_FUZZERS)
+add_custom_target(fas_fuzzers DEPENDS ${_fas_fuzzers})
