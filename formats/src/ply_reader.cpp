@@ -5,11 +5,14 @@
 //   2. per element, in file order: `vertex` -> positions/normals/colors/radii/uvs, `face` ->
 //      fan-triangulated triangles, `tristrips` -> triangles with alternating winding, anything
 //      else skipped (lists included).
-//   3. validate: coordinates, radii, normals (one post-pass, identical for every encoding).
+//   3. validate: coordinates, radii, normals (same checks and messages for every encoding).
 //
 // Binary vertex records of fixed size are read in blocks of kBlock records, one tight loop per
 // destination component (templated on the stored type and byte order, memcpy loads), with a
-// 12-byte memcpy when three float32 components are adjacent in host byte order. Nothing is
+// 12-byte memcpy when three float32 components are adjacent in host byte order; each block is
+// decoded into a scratch buffer, validated while in cache and appended to the (reserved)
+// output arrays, so they are written once. ASCII and variable-size records fill pre-sized
+// arrays and are validated in one pass at the end. Nothing is
 // allocated before the bytes it describes are known to be present: every element count is
 // checked against the bytes left (binary: count * minimum record size; ASCII: count * 2 bytes
 // per value), every binary list count against the bytes left, before any loop or allocation.

@@ -550,6 +550,31 @@ TEST_CASE("writePlyToMemory") {
     REQUIRE(bytes.size() - 31 * cloud.size() == std::string(reinterpret_cast<const char*>(bytes.data()),
                                                            bytes.size()).find("end_header\n") + 11);
   }
+  SECTION("clouds spanning several decode blocks read back exactly, errors name the right vertex") {
+    fas::SurfelCloud big = fas::test::makeSphere(3001, 1.f);  // 1024-record blocks: 2 full + partial
+    for (float& c : big.colors) c = rng.uniform();
+    std::vector<uint8_t> bytes;
+    fas::writePlyToMemory(big, bytes);
+    Result r = readBytes(bytes);
+    REQUIRE(r.ok);
+    REQUIRE(r.model.positions == big.positions);
+    REQUIRE(r.model.normals == big.normals);
+    REQUIRE(r.model.radii == big.radii);
+    big.normals[3 * 2999 + 1] = std::numeric_limits<float>::quiet_NaN();
+    fas::writePlyToMemory(big, bytes);
+    r = readBytes(bytes);
+    REQUIRE(r.ok);
+    REQUIRE(r.stats.normals_zeroed == 1);
+    REQUIRE(r.model.normals[3 * 2999 + 1] == 0.f);
+    big.radii[2500] = -1.f;
+    fas::writePlyToMemory(big, bytes);
+    r = readBytes(bytes);
+    REQUIRE(r.error == "t.ply: vertex 2500: radius must be finite and > 0 (got -1)");
+    big.positions[3 * 2050 + 2] = std::numeric_limits<float>::infinity();
+    fas::writePlyToMemory(big, bytes);
+    r = readBytes(bytes);
+    REQUIRE(r.error == "t.ply: vertex 2050: non-finite coordinate");
+  }
   SECTION("every sRGB byte survives byte -> linear -> write -> read -> byte") {
     fas::SurfelCloud all = fas::test::makePlaneGrid(16, 16, 1.f, 0.75f);
     for (size_t i = 0; i < 256; ++i)
