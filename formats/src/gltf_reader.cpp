@@ -45,6 +45,7 @@ constexpr std::string_view kSupportedRequired[] = {
     "KHR_mesh_quantization",  // integer / normalized attribute types: read by readAttribute
     "KHR_texture_transform",  // applied to the base color UVs
     "KHR_materials_unlit",    // only the base color is read anyway
+    "KHR_materials_pbrSpecularGlossiness",  // its diffuse color and texture are the base color
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -727,26 +728,59 @@ Reader::MaterialInfo& Reader::materialInfo(int material) {
   if (material < 0) return info;
   const std::string what = "material " + std::to_string(material) +
                            (gltf_.materials[size_t(material)].name.empty() ? "" : " ('" + gltf_.materials[size_t(material)].name + "')");
-  const tinygltf::PbrMetallicRoughness& pbr = gltf_.materials[size_t(material)].pbrMetallicRoughness;
-  if (pbr.baseColorFactor.size() == 4) {
-    for (int c = 0; c < 4; ++c) {
-      if (!std::isfinite(pbr.baseColorFactor[size_t(c)])) fail(what + ": baseColorFactor is not finite");
-      info.material.base_color_factor[c] = float(std::clamp(pbr.baseColorFactor[size_t(c)], 0.0, 1.0));
+  const tinygltf::Material& src = gltf_.materials[size_t(material)];
+  const tinygltf::PbrMetallicRoughness& pbr = src.pbrMetallicRoughness;
+  // KHR_materials_pbrSpecularGlossiness (older exporters) supersedes metallic-roughness when
+  // present; its diffuse color and texture are the base color.
+  const auto spec_gloss = src.extensions.find("KHR_materials_pbrSpecularGlossiness");
+  const bool use_spec_gloss = spec_gloss != src.extensions.end() && spec_gloss->second.IsObject();
+  std::vector<double> factor = pbr.baseColorFactor;
+  int tex_index = pbr.baseColorTexture.index;
+  int tex_coord = pbr.baseColorTexture.texCoord;
+  const tinygltf::Value* transform = nullptr;
+  if (auto ext = pbr.baseColorTexture.extensions.find("KHR_texture_transform"); ext != pbr.baseColorTexture.extensions.end())
+    transform = &ext->second;
+  if (use_spec_gloss) {
+    const tinygltf::Value& sg = spec_gloss->second;
+    factor = {1, 1, 1, 1};
+    tex_index = -1;
+    tex_coord = 0;
+    transform = nullptr;
+    if (sg.Has("diffuseFactor")) {
+      const tinygltf::Value& f = sg.Get("diffuseFactor");
+      if (!f.IsArray() || f.ArrayLen() != 4) fail(what + ": KHR_materials_pbrSpecularGlossiness.diffuseFactor is malformed");
+      for (int c = 0; c < 4; ++c) {
+        if (!f.Get(c).IsNumber()) fail(what + ": KHR_materials_pbrSpecularGlossiness.diffuseFactor is malformed");
+        factor[size_t(c)] = f.Get(c).GetNumberAsDouble();
+      }
+    }
+    if (sg.Has("diffuseTexture") && sg.Get("diffuseTexture").IsObject()) {
+      const tinygltf::Value& t = sg.Get("diffuseTexture");
+      if (!t.Has("index") || !t.Get("index").IsNumber()) fail(what + ": KHR_materials_pbrSpecularGlossiness.diffuseTexture has no index");
+      tex_index = t.Get("index").GetNumberAsInt();
+      if (t.Has("texCoord") && t.Get("texCoord").IsNumber()) tex_coord = t.Get("texCoord").GetNumberAsInt();
+      if (t.Has("extensions") && t.Get("extensions").Has("KHR_texture_transform"))
+        transform = &t.Get("extensions").Get("KHR_texture_transform");
     }
   }
-  const tinygltf::TextureInfo& tex = pbr.baseColorTexture;
-  if (tex.index < 0) return info;
-  if (size_t(tex.index) >= gltf_.textures.size()) fail(what + ": texture " + std::to_string(tex.index) + " does not exist");
-  const tinygltf::Texture& texture = gltf_.textures[size_t(tex.index)];
+  if (factor.size() == 4) {
+    for (int c = 0; c < 4; ++c) {
+      if (!std::isfinite(factor[size_t(c)])) fail(what + ": baseColorFactor is not finite");
+      info.material.base_color_factor[c] = float(std::clamp(factor[size_t(c)], 0.0, 1.0));
+    }
+  }
+  if (tex_index < 0) return info;
+  if (size_t(tex_index) >= gltf_.textures.size()) fail(what + ": texture " + std::to_string(tex_index) + " does not exist");
+  const tinygltf::Texture& texture = gltf_.textures[size_t(tex_index)];
   if (texture.source < 0) {
     report_.warnings.push_back(what + ": base color texture has no PNG/JPEG source (only an extension image): texture ignored");
     return info;
   }
   if (size_t(texture.source) >= gltf_.images.size())
-    fail(what + ": texture " + std::to_string(tex.index) + " refers to image " + std::to_string(texture.source) + ", which does not exist");
-  info.texcoord = std::max(tex.texCoord, 0);
-  if (auto ext = tex.extensions.find("KHR_texture_transform"); ext != tex.extensions.end() && ext->second.IsObject()) {
-    const tinygltf::Value& v = ext->second;
+    fail(what + ": texture " + std::to_string(tex_index) + " refers to image " + std::to_string(texture.source) + ", which does not exist");
+  info.texcoord = std::max(tex_coord, 0);
+  if (transform && transform->IsObject()) {
+    const tinygltf::Value& v = *transform;
     double offset[2] = {0, 0}, scale[2] = {1, 1}, rotation = 0;
     auto numbers = [&](const char* key, double* dst, size_t n) {
       if (!v.Has(key)) return;

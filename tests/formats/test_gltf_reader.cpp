@@ -218,6 +218,29 @@ TEST_CASE("readGltfFromMemory") {
     REQUIRE(read(b, model, report, error));
     CHECK(model.uvs == std::vector<float>{0.5f, 1, 1, 1, 1, 0, 0.5f, 0});
   }
+  SECTION("KHR_texture_transform with a rotation follows the extension's T * R * S") {
+    GltfBuilder b = texturedQuad(false);
+    // rotation pi/2, scale (2, 1): u' = sin * 1 * v = v, v' = -sin * 2 * u = -2u.
+    b.doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] = {
+        {"KHR_texture_transform", {{"rotation", 1.5707963267948966}, {"scale", {2.0, 1.0}}}}};
+    REQUIRE(read(b, model, report, error));
+    REQUIRE(model.uvs.size() == 8);
+    for (size_t v = 0; v < 4; ++v) {
+      CHECK(model.uvs[2 * v] == Approx(kQuadUvs[2 * v + 1]).margin(1e-6));
+      CHECK(model.uvs[2 * v + 1] == Approx(-2.f * kQuadUvs[2 * v]).margin(1e-6));
+    }
+  }
+  SECTION("KHR_materials_pbrSpecularGlossiness gives its diffuse factor and texture") {
+    GltfBuilder b = texturedQuad(false);
+    b.doc["materials"][0] = {{"extensions", {{"KHR_materials_pbrSpecularGlossiness",
+                                               {{"diffuseFactor", {0.25, 0.5, 0.75, 1.0}}, {"diffuseTexture", {{"index", 0}}}}}}}};
+    REQUIRE(read(b, model, report, error));
+    REQUIRE(model.materials.size() == 1);
+    CHECK(model.materials[0].base_color_factor[0] == 0.25f);
+    CHECK(model.materials[0].base_color_factor[2] == 0.75f);
+    CHECK(model.materials[0].base_color_image == 0);
+    CHECK(model.uvs == kQuadUvs);
+  }
   SECTION("a texture on TEXCOORD_1 reads that UV set") {
     GltfBuilder b = texturedQuad(false);
     const int uv1 = b.floats({0.25f, 0, 0.25f, 0, 0.25f, 0, 0.25f, 0}, "VEC2", 2);
