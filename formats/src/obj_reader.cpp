@@ -221,7 +221,9 @@ bool readObjFromMemory(const uint8_t* data, size_t size, const std::string& path
   };
   try {
     if (size == 0) return failWith("file is empty (0 bytes)");
-    const std::string text(reinterpret_cast<const char*>(data), size);
+    std::string text(reinterpret_cast<const char*>(data), size);
+    // A UTF-8 byte order mark (Windows editors) would hide the first line's keyword.
+    if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
 
     ScanResult scan;
     if (std::string problem = scanObj(text, scan); !problem.empty()) return failWith(problem);

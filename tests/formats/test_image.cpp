@@ -94,7 +94,7 @@ TEST_CASE("decodeImage") {
   }
 }
 
-TEST_CASE("encodePng (pixel buffer, 3 or 4 channels)") {
+TEST_CASE("encodePng of an RGB8 or RGBA8 pixel buffer") {
   std::vector<uint8_t> a, b;
   std::string error;
 

@@ -226,6 +226,13 @@ TEST_CASE("readObj") {
     }
     CHECK(area == Approx(5.f));  // shoelace area of the pentagon, counter-clockwise
   }
+  SECTION("CRLF line ends and a UTF-8 byte order mark are accepted") {
+    const std::string obj = tmp.write("crlf.obj", "\xEF\xBB\xBFv 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nvn 0 0 1\r\nf 1//1 2//1 3//1\r\n");
+    REQUIRE(fas::readObj(obj, "", model, report, error));
+    CHECK(model.positions == std::vector<float>{0, 0, 0, 1, 0, 0, 0, 1, 0});
+    CHECK(model.normals == std::vector<float>{0, 0, 1, 0, 0, 1, 0, 0, 1});
+    CHECK(model.triangles == std::vector<uint32_t>{0, 1, 2});
+  }
   SECTION("a missing .mtl is a warning, not an error") {
     const std::string obj = tmp.write("quad.obj", kQuadObj);
     REQUIRE(fas::readObj(obj, "", model, report, error));
