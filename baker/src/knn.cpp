@@ -61,7 +61,9 @@ void KdTree::build(const float* positions, size_t count) {
 
 uint32_t KdTree::buildNode(uint32_t begin, uint32_t end) {
   const uint32_t id = uint32_t(nodes_.size());
-  nodes_.push_back({0.f, 3, begin, end, 0, 0});
+  uint32_t min_index = kNoPoint;
+  for (uint32_t i = begin; i < end; ++i) min_index = std::min(min_index, order_[i]);
+  nodes_.push_back({0.f, 3, begin, end, 0, 0, min_index});
   if (end - begin <= kLeafSize) return id;
   float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (uint32_t i = begin; i < end; ++i) {
@@ -71,10 +73,11 @@ uint32_t KdTree::buildNode(uint32_t begin, uint32_t end) {
       hi[c] = std::max(hi[c], p[c]);
     }
   }
+  // Widest axis. When all points coincide (every extent 0) this is axis 0 and the comparator
+  // below splits by index.
   uint32_t axis = 0;
   for (uint32_t c = 1; c < 3; ++c)
     if (hi[c] - lo[c] > hi[axis] - lo[axis]) axis = c;
-  if (!(hi[axis] > lo[axis])) return id;  // all points coincide: one (possibly large) leaf
   const uint32_t mid = begin + (end - begin) / 2;
   const float* pts = points_.data();
   std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
@@ -108,17 +111,28 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
     items = heap_items.data();
   }
   Best best{items, k};
+  // Incremental distance (Arya and Mount 1993): each pending subtree carries the per-axis offsets
+  // from the query to its cell and their squared sum, a lower bound of the distance to any of
+  // its points. Crossing a split plane replaces that axis's offset.
   struct Pending {
     uint32_t node;
-    float plane_d2;  // lower bound of the distance to this subtree
+    float d2;
+    float offset[3];
   };
+  // The float bound may exceed the exact one by a few ulps; pruning only beyond this slack keeps
+  // the result exact (a candidate at exactly the k-th distance with a lower index is still seen).
+  constexpr float kSlack = 1.f + 1e-5f;
   Pending stack[kStackDepth * 2];
   uint32_t top = 0;
-  stack[top++] = {0, 0.f};
+  stack[top++] = {0, 0.f, {0.f, 0.f, 0.f}};
   while (top > 0) {
     const Pending item = stack[--top];
-    if (item.plane_d2 > best.bound()) continue;
+    const float bound = best.bound() * kSlack;
+    if (item.d2 > bound) continue;
     const Node& node = nodes_[item.node];
+    // A subtree at the k-th distance can only contribute by index; skip it when all its indices
+    // are higher than the current k-th candidate's.
+    if (best.size == k && item.d2 >= bound && node.min_index > items[k - 1].index) continue;
     if (node.axis == 3) {
       for (uint32_t i = node.begin; i < node.end; ++i) {
         const uint32_t index = order_[i];
@@ -129,14 +143,22 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
       }
       continue;
     }
-    const float delta = query[node.axis] - node.split;
-    const uint32_t near_child = delta < 0.f ? node.left : node.right;
-    const uint32_t far_child = delta < 0.f ? node.right : node.left;
-    // Far child first on the stack so that the near child is visited first. The far child's
-    // bound is the larger of the parent's bound and the squared plane distance.
+    const uint32_t axis = node.axis;
+    const float delta = query[axis] - node.split;
+    // On the plane (delta == 0) both sides are equally near: take the left one, which holds the
+    // lower indices among points on the plane, so that index ties resolve early.
+    const uint32_t near_child = delta <= 0.f ? node.left : node.right;
+    const uint32_t far_child = delta <= 0.f ? node.right : node.left;
+    // Far child first on the stack so that the near child is visited first.
     assert(top + 2 <= kStackDepth * 2);
-    stack[top++] = {far_child, std::max(item.plane_d2, delta * delta)};
-    stack[top++] = {near_child, item.plane_d2};
+    Pending far_item = item;
+    far_item.node = far_child;
+    far_item.d2 = std::max(0.f, item.d2 - item.offset[axis] * item.offset[axis]) + delta * delta;
+    far_item.offset[axis] = delta;
+    stack[top++] = far_item;
+    Pending near_item = item;
+    near_item.node = near_child;
+    stack[top++] = near_item;
   }
   for (uint32_t i = 0; i < best.size; ++i) {
     out_indices[i] = items[i].index;
@@ -153,7 +175,7 @@ uint32_t knnAll(std::vector<uint32_t>& out_neighbors, std::vector<float>* out_di
   if (out_dist2) out_dist2->assign(n * row, 0.f);
   if (row == 0) return 0;
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  threads = uint32_t(std::min<size_t>(threads, (n + 4095) / 4096));
+  threads = uint32_t(std::min<size_t>(threads, (n + 1023) / 1024));
   threads = std::max(1u, threads);
   // Each worker takes a contiguous slice of the tree's leaf order (spatially coherent queries)
   // and writes the rows of those points; rows are disjoint, so no synchronization is needed.

@@ -4,6 +4,10 @@
 #include <cmath>
 #include <vector>
 
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
 #include "cut_checks.h"
 #include "fas/runtime/select.h"
 #include "synthetic_hierarchy.h"
@@ -327,6 +331,22 @@ TEST_CASE("selectCutCoherent") {
     REQUIRE(coherent.state.count == 0);
     REQUIRE(coherent.sorted(coherent.coherent(v, params(48, 40, 31))) == roots.sorted(roots.cut(v, params(48, 40, 31))));
   }
+  SECTION("a corrupted state gives a status or a valid cut, never a crash") {
+    Rng rng{5};
+    for (int trial = 0; trial < 50; ++trial) {
+      coherent.coherent(v, params(48, 40, 30));
+      // Overwrite part of the front with random entries (duplicates, ancestors, bad indices).
+      for (uint32_t k = 0; k < coherent.state.count; k += 1 + uint32_t(rng.uniform(0, 8)))
+        coherent.state.front[k] = uint32_t(rng.uniform(0, float(v.node_count) * 1.1f)) | (trial % 2 ? 0x80000000u : 0u);
+      CutOutput o = coherent.output(true);
+      const Status s = fas::rt::selectCutCoherent(o, coherent.state, v, params(48, 40, 29), coherent.scratch.data(),
+                                                  coherent.scratch.size());
+      REQUIRE((s == Status::Ok || s == Status::BufferTooSmall || s == Status::BadParams));
+      REQUIRE(o.count <= o.capacity);
+      coherent.state.count = 0;  // the documented way to restart
+      REQUIRE(coherent.sorted(coherent.coherent(v, params(48, 40, 29))) == roots.sorted(roots.cut(v, params(48, 40, 29))));
+    }
+  }
   SECTION("a state too small for the hierarchy is reported") {
     CutState small;
     std::vector<uint32_t> memory(4);
@@ -412,5 +432,25 @@ TEST_CASE("modelBoundingSphere") {
       REQUIRE(d + b[3] <= sphere[3]);
     }
     REQUIRE(sphere[3] < 40.f);  // not absurdly loose: the grid's half-diagonal is ~29
+  }
+}
+
+TEST_CASE("frustumPlanesFromMatrix") {
+  // A camera at (0, 0, 10) looking at the origin, 60 degrees vertical, square viewport.
+  const glm::mat4 vp = glm::perspective(1.0472f, 1.f, 0.5f, 100.f) *
+                       glm::lookAt(glm::vec3(0, 0, 10), glm::vec3(0), glm::vec3(0, 1, 0));
+  float planes[24];
+  fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
+  auto inside = [&](float x, float y, float z, float r) {
+    const float b[4] = {x, y, z, r};
+    return fas::test::sphereVisible(planes, b);
+  };
+  SECTION("points in view are inside and points behind or beside are outside") {
+    REQUIRE(inside(0, 0, 0, 0));
+    REQUIRE(inside(3, -3, 0, 0));     // tan(30 deg) * 10 = 5.77 at the origin's depth
+    REQUIRE_FALSE(inside(0, 0, 20, 0.1f));   // behind the camera
+    REQUIRE_FALSE(inside(8, 0, 0, 0.1f));    // right of the view
+    REQUIRE_FALSE(inside(0, 0, -200, 1.f));  // beyond the far plane
+    REQUIRE(inside(8, 0, 0, 3.f));           // a sphere reaching into the view
   }
 }
