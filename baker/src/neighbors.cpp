@@ -211,12 +211,24 @@ void queryAllNeighbors(NeighborLists& out, const SpatialHash& grid, const float*
   const uint32_t workers =
       std::max<uint32_t>(1, std::min<uint32_t>(resolveThreadCount(threads), uint32_t((n + 4095) / 4096)));
   if (workers == 1) {
-    out.list.reserve(n * 12);
+    // Reserve from the mean degree of a sample of queries, so the list grows (and is copied)
+    // at most rarely.
+    {
+      std::vector<uint32_t> tmp;
+      const size_t step = std::max<size_t>(1, n / 512);
+      size_t sampled = 0, found = 0;
+      for (size_t k = 0; k < n; k += step, ++sampled) {
+        tmp.clear();
+        const uint32_t i = order[k];
+        found += grid.query(tmp, positions + 3 * size_t(i), radii[i], i, positions, radii);
+      }
+      out.list.reserve(size_t(double(n) * (1.15 * double(found) / double(sampled) + 2.0)));
+    }
     for (const uint32_t i : order) {
       out.begin[i] = out.list.size();
       out.count[i] = static_cast<uint32_t>(grid.query(out.list, positions + 3 * size_t(i), radii[i], i, positions, radii));
     }
-    out.list.shrink_to_fit();
+    if (out.list.capacity() > out.list.size() + out.list.size() / 4) out.list.shrink_to_fit();
     return;
   }
   // Several workers: a counting pass, then each worker fills its contiguous range of the order
