@@ -380,8 +380,9 @@ bool buildAssetFiles(std::vector<OutputFile>& out, const BakedAsset& asset, cons
     std::vector<uint8_t> bin;
     buildGltf(json, bin, asset, options, baseName(bin_path));
     json.push_back('\n');
-    out.push_back({path, std::vector<uint8_t>(json.begin(), json.end())});
+    // The .bin first: writeFilesAtomic renames in order, so the .gltf that references it appears last.
     out.push_back({bin_path, std::move(bin)});
+    out.push_back({path, std::vector<uint8_t>(json.begin(), json.end())});
   } else if (ext == ".ply") {
     buildPlyLevelFiles(out, asset, path);
   } else {

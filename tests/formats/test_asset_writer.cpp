@@ -131,14 +131,15 @@ TEST_CASE("buildAssetFiles") {
   const fas::BakedAsset a = fas::test::makeTestAsset();
   std::vector<fas::OutputFile> files;
   std::string error;
-  SECTION("a .gltf output is the JSON and a .bin beside it, named by the JSON's buffer uri") {
+  SECTION("a .gltf output is a .bin and the JSON naming it by its buffer uri") {
     REQUIRE(fas::buildAssetFiles(files, a, "out/model.gltf", {}, error));
     REQUIRE(files.size() == 2);
-    REQUIRE(files[0].path == "out/model.gltf");
-    REQUIRE(files[1].path == "out/model.bin");
-    const auto j = nlohmann::json::parse(files[0].bytes.begin(), files[0].bytes.end());
+    // the .bin first, so that the .gltf referencing it is renamed into place last
+    REQUIRE(files[0].path == "out/model.bin");
+    REQUIRE(files[1].path == "out/model.gltf");
+    const auto j = nlohmann::json::parse(files[1].bytes.begin(), files[1].bytes.end());
     REQUIRE(j["buffers"][0]["uri"] == "model.bin");
-    REQUIRE(j["buffers"][0]["byteLength"] == files[1].bytes.size());
+    REQUIRE(j["buffers"][0]["byteLength"] == files[0].bytes.size());
   }
   SECTION("a .glb output is one file") {
     REQUIRE(fas::buildAssetFiles(files, a, "model.GLB", {}, error));
