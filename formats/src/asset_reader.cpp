@@ -130,6 +130,29 @@ class Reader {
   bool compressed_ = false;
 };
 
+// %XX escapes of a relative URI reference; false for a malformed escape.
+bool percentDecode(const std::string& in, std::string& out) {
+  auto hex = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
+  out.clear();
+  for (size_t i = 0; i < in.size(); ++i) {
+    if (in[i] != '%') {
+      out.push_back(in[i]);
+      continue;
+    }
+    if (i + 2 >= in.size()) return false;
+    const int hi = hex(in[i + 1]), lo = hex(in[i + 2]);
+    if (hi < 0 || lo < 0) return false;
+    out.push_back(char(hi * 16 + lo));
+    i += 2;
+  }
+  return true;
+}
+
 uint32_t readU32(const uint8_t* p) {
   return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
 }
@@ -161,11 +184,12 @@ bool Reader::loadBuffers() {
       continue;
     }
     if (!uri->is_string()) return fail("buffer " + std::to_string(i) + " uri is not a string");
-    const std::string u = uri->get<std::string>();
-    if (u.empty() || u.rfind("data:", 0) == 0 || u.find('/') != std::string::npos ||
+    const std::string raw = uri->get<std::string>();
+    std::string u;
+    if (!percentDecode(raw, u) || u.empty() || raw.rfind("data:", 0) == 0 || u.find('/') != std::string::npos ||
         u.find('\\') != std::string::npos || u.find(':') != std::string::npos || u == "." || u == ".." ||
-        u.find('%') != std::string::npos)
-      return fail("buffer uri \"" + u + "\" is not a plain file name beside the asset");
+        u.find('\0') != std::string::npos)
+      return fail("buffer uri \"" + raw + "\" is not a plain file name beside the asset");
     external_.emplace_back();
     std::string file_error;
     const std::string path = base_dir_.empty() ? u : base_dir_ + "/" + u;

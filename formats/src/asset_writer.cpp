@@ -365,6 +365,24 @@ std::string baseName(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
+// A file name as a relative URI reference: everything but RFC 3986's unreserved characters
+// percent-encoded, so names with spaces or '#' stay valid glTF uris.
+std::string uriEncode(const std::string& name) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string out;
+  for (unsigned char c : name) {
+    if ((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '.' ||
+        c == '_' || c == '~') {
+      out.push_back(char(c));
+    } else {
+      out.push_back('%');
+      out.push_back(hex[c >> 4]);
+      out.push_back(hex[c & 15]);
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 bool buildAssetFiles(std::vector<OutputFile>& out, const BakedAsset& asset, const std::string& path,
@@ -378,7 +396,7 @@ bool buildAssetFiles(std::vector<OutputFile>& out, const BakedAsset& asset, cons
     const std::string bin_path = stem(path) + ".bin";
     std::string json;
     std::vector<uint8_t> bin;
-    buildGltf(json, bin, asset, options, baseName(bin_path));
+    buildGltf(json, bin, asset, options, uriEncode(baseName(bin_path)));
     json.push_back('\n');
     // The .bin first: writeFilesAtomic renames in order, so the .gltf that references it appears last.
     out.push_back({bin_path, std::move(bin)});

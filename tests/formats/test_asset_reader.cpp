@@ -124,6 +124,27 @@ TEST_CASE("readAssetFromMemory") {
     REQUIRE(fas::readAsset(dir + "/m.gltf", r, error));
     REQUIRE(r.asset.parent == a.parent);
   }
+  SECTION("a file name with spaces and '#' is percent-encoded in the uri and read back") {
+    const std::string dir = tempDir();
+    REQUIRE(fas::writeAsset(dir + "/my model#1.gltf", a, {}, error));
+    std::ifstream f(dir + "/my model#1.gltf");
+    const auto j = nlohmann::json::parse(f);
+    REQUIRE(j["buffers"][0]["uri"] == "my%20model%231.bin");
+    REQUIRE(fas::readAsset(dir + "/my model#1.gltf", r, error));
+    REQUIRE(r.asset.parent == a.parent);
+  }
+  SECTION("a buffer uri leading out of the asset's directory is rejected") {
+    const std::string dir = tempDir();
+    REQUIRE(fas::writeAsset(dir + "/m.gltf", a, {}, error));
+    for (const char* uri : {"../m.bin", "%2E%2E%2Fm.bin", "/etc/passwd", "data:application/octet-stream;base64,AAAA", "m.bin%"}) {
+      std::ifstream in(dir + "/m.gltf");
+      auto j = nlohmann::ordered_json::parse(in);
+      j["buffers"][0]["uri"] = uri;
+      const std::string text = j.dump();
+      REQUIRE_FALSE(fas::readAssetFromMemory(reinterpret_cast<const uint8_t*>(text.data()), text.size(), "m.gltf", dir, r, error));
+      REQUIRE(error.find("is not a plain file name") != std::string::npos);
+    }
+  }
   SECTION("a .gltf whose .bin is missing is an error naming the file") {
     const std::string dir = tempDir();
     REQUIRE(fas::writeAsset(dir + "/m.gltf", a, {}, error));
