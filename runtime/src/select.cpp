@@ -155,9 +155,11 @@ struct Range {
 // the refine/select decision: both outputs are written and the right counter advances (a
 // node that refines appends its children as one range), since that decision is close to a
 // coin flip along the cut and would mispredict.
-template <bool kFront>
-Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, const HierarchyView& v,
-                    const Prepared& p, Range* list_a, Range* list_b) {
+// kCull: frustum planes given; kChecked: the output capacity may be smaller than the leaf
+// count (else no per-node capacity test is needed).
+template <bool kFront, bool kCull, bool kChecked>
+Status cutFromRootsT(CutOutput& out, uint32_t* front, uint32_t* front_count, const HierarchyView& v,
+                     const Prepared& p, Range* list_a, Range* list_b) {
   Range* cur = list_a;
   Range* next = list_b;
   cur[0] = Range{0, v.root_count};
@@ -180,7 +182,7 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
       for (uint32_t n = first; n < end; ++n) {
         uint32_t inside = inside_range;
         const float* b = bounds + 4 * size_t(n);
-        if (p.cull && !inside) {
+        if (kCull && !inside) {
           const int f = frustumTest(p, b);
           if (f == 0) {
             if (kFront) front[fronts++] = n | kFlag;
@@ -195,7 +197,7 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
         const float k = q + b[3];
         const uint32_t cc = child_count[n];
         const bool refine = (e > 0.f) & (q > kMinDistance) & (dx * dx + dy * dy + dz * dz < k * k) & (cc != 0);
-        if (count == capacity) {
+        if (kChecked && count == capacity) {
           if (!refine) return Status::BufferTooSmall;
         } else {
           nodes[count] = n;
@@ -218,6 +220,18 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
   out.visited = visited;
   if (front_count) *front_count = fronts;
   return Status::Ok;
+}
+
+template <bool kFront>
+Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, const HierarchyView& v,
+                    const Prepared& p, Range* list_a, Range* list_b) {
+  // With capacity >= leaf_count every write is in bounds (selected nodes are disjoint subtrees).
+  const bool checked = out.capacity < v.leaf_count;
+  if (p.cull)
+    return checked ? cutFromRootsT<kFront, true, true>(out, front, front_count, v, p, list_a, list_b)
+                   : cutFromRootsT<kFront, true, false>(out, front, front_count, v, p, list_a, list_b);
+  return checked ? cutFromRootsT<kFront, false, true>(out, front, front_count, v, p, list_a, list_b)
+                 : cutFromRootsT<kFront, false, false>(out, front, front_count, v, p, list_a, list_b);
 }
 
 struct HeapEntry {
