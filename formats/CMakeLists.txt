@@ -12,7 +12,9 @@ target_sources(fas_formats PRIVATE
   src/ply_writer.cpp
   src/obj_reader.cpp
   src/exr.cpp
-  src/png_writer.cpp
+  src/asset_writer.cpp
+  src/asset_reader.cpp
+  src/asset_ply.cpp
 )
 target_include_directories(fas_formats PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
