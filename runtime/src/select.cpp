@@ -324,6 +324,10 @@ Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, 
 void writeMorph(CutOutput& out, const HierarchyView& v, const Prepared& p) {
   if (!out.parents && !out.morph) return;
   const float tau = out.threshold;
+  // Selected siblings are adjacent in the output (their range is processed in one go), so
+  // the parent's projected error is usually the one just computed.
+  uint32_t last_parent = kNoNode;
+  float last_pp = 0.f;
   for (uint32_t i = 0; i < out.count; ++i) {
     const uint32_t n = out.nodes[i];
     const uint32_t parent = v.parent[n];
@@ -331,7 +335,11 @@ void writeMorph(CutOutput& out, const HierarchyView& v, const Prepared& p) {
     if (!out.morph) continue;
     float t = 1.f;
     if (parent != kNoNode) {
-      const float pp = projected(p, v, parent);
+      if (parent != last_parent) {
+        last_parent = parent;
+        last_pp = projected(p, v, parent);
+      }
+      const float pp = last_pp;
       const float pn = projected(p, v, n);
       if (pp > pn) {
         t = (pp - tau) / (pp - pn);
