@@ -64,6 +64,38 @@ void fromCpp(fas_cut_output& c, const CutOutput& o) {
 
 fas_status toC(Status s) { return static_cast<fas_status>(s); }
 
+CutState toCpp(const fas_cut_state& c) {
+  CutState s;
+  s.front = c.front;
+  s.spare = c.spare;
+  s.slack = c.slack;
+  s.spare_slack = c.spare_slack;
+  s.capacity = c.capacity;
+  s.count = c.count;
+  s.slack_valid = c.slack_valid;
+  for (int k = 0; k < 3; ++k) s.eye[k] = c.eye[k];
+  s.scale = c.scale;
+  s.threshold = c.threshold;
+  s.has_planes = c.has_planes;
+  for (int k = 0; k < 24; ++k) s.planes[k] = c.planes[k];
+  return s;
+}
+
+void fromCpp(fas_cut_state& c, const CutState& s) {
+  c.front = s.front;
+  c.spare = s.spare;
+  c.slack = s.slack;
+  c.spare_slack = s.spare_slack;
+  c.capacity = s.capacity;
+  c.count = s.count;
+  c.slack_valid = s.slack_valid;
+  for (int k = 0; k < 3; ++k) c.eye[k] = s.eye[k];
+  c.scale = s.scale;
+  c.threshold = s.threshold;
+  c.has_planes = s.has_planes;
+  for (int k = 0; k < 24; ++k) c.planes[k] = s.planes[k];
+}
+
 }  // namespace
 
 extern "C" {
@@ -143,10 +175,7 @@ fas_status fas_init_cut_state(fas_cut_state* state, void* memory, size_t bytes,
   if (!state || !view) return FAS_BAD_PARAMS;
   CutState cs;
   const Status s = initCutState(cs, memory, bytes, toCpp(*view));
-  state->front = cs.front;
-  state->spare = cs.spare;
-  state->capacity = cs.capacity;
-  state->count = cs.count;
+  fromCpp(*state, cs);
   return toC(s);
 }
 
@@ -155,15 +184,9 @@ fas_status fas_select_cut_coherent(fas_cut_output* out, fas_cut_state* state,
                                    void* scratch, size_t scratch_bytes) {
   if (!out || !state || !view || !params) return FAS_BAD_PARAMS;
   CutOutput o = toCpp(*out);
-  CutState cs;
-  cs.front = state->front;
-  cs.spare = state->spare;
-  cs.capacity = state->capacity;
-  cs.count = state->count;
+  CutState cs = toCpp(*state);
   const Status s = selectCutCoherent(o, cs, toCpp(*view), toCpp(*params), scratch, scratch_bytes);
-  state->front = cs.front;
-  state->spare = cs.spare;
-  state->count = cs.count;
+  fromCpp(*state, cs);
   fromCpp(*out, o);
   return toC(s);
 }

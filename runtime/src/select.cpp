@@ -110,6 +110,32 @@ inline Eval evaluate(const Prepared& p, const HierarchyView& v, uint32_t n) {
   return needsRefine(p, v, n) ? Eval::Refine : Eval::Select;
 }
 
+// Camera motion (model units) that cannot change evaluate(n): the distance to the nearest
+// decision boundary (refine sphere, frustum planes), shrunk by a relative tolerance so float
+// rounding in the decision itself stays covered.
+inline float decisionMargin(const Prepared& p, const HierarchyView& v, uint32_t n) {
+  const float* b = v.bounds + 4 * size_t(n);
+  float margin = INFINITY;
+  if (p.cull) {
+    for (int i = 0; i < 6; ++i) {
+      const float* q = p.planes + 4 * i;
+      const float dist = q[0] * b[0] + q[1] * b[1] + q[2] * b[2] + q[3];
+      const float tol = 1e-5f * (std::fabs(q[0] * b[0]) + std::fabs(q[1] * b[1]) + std::fabs(q[2] * b[2]) +
+                                 std::fabs(q[3]) + b[3]);
+      margin = std::min(margin, std::fabs(dist + b[3]) - tol);
+    }
+  }
+  const float e = v.error[n];
+  const float q = e * p.s_over_tau;
+  if (e > 0.f && q > kMinDistance && v.child_count[n] != 0) {
+    const float dx = b[0] - p.eye[0], dy = b[1] - p.eye[1], dz = b[2] - p.eye[2];
+    const float dc = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const float k = q + b[3];
+    margin = std::min(margin, std::fabs(dc - k) - 1e-5f * (dc + k + std::fabs(b[0]) + std::fabs(b[1]) + std::fabs(b[2])));
+  }
+  return margin;
+}
+
 // proj(n) in pixels (used for morph factors and the budget's priorities).
 inline float projected(const Prepared& p, const HierarchyView& v, uint32_t n) {
   const float* b = v.bounds + 4 * size_t(n);
@@ -375,6 +401,7 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
       if (s == Status::Ok) {
         std::swap(state->front, state->spare);
         state->count = fronts;
+        state->slack_valid = 0;  // the next coherent call computes them
       } else {
         state->count = 0;
       }
@@ -400,18 +427,35 @@ struct Coherent {
   uint32_t front_capacity;  // a front of a valid state never fills it; a corrupted one may
   uint32_t* ring;
   uint32_t ring_capacity;
+  float* slack;             // the new front's slacks
   uint32_t visited = 0;
+  uint32_t margin_node = kNoNode;  // one-entry cache of a parent's margin (siblings share it)
+  float margin_value = 0.f;
+
+  float parentMargin(uint32_t n) {
+    const uint32_t parent = v.parent[n];
+    if (parent == kNoNode) return INFINITY;
+    if (parent != margin_node) {
+      margin_node = parent;
+      margin_value = decisionMargin(p, v, parent);
+    }
+    return margin_value;
+  }
+
+  bool put(uint32_t entry, bool selected, float entry_slack) {
+    if (fronts == front_capacity) return false;
+    if (selected) {
+      if (out.count == out.capacity) return false;
+      out.nodes[out.count++] = entry;
+    }
+    slack[fronts] = entry_slack;
+    front[fronts++] = entry;
+    return true;
+  }
 
   bool emit(uint32_t n, Eval e) {
-    if (fronts == front_capacity) return false;
-    if (e == Eval::Culled) {
-      front[fronts++] = n | kFlag;
-      return true;
-    }
-    if (out.count == out.capacity) return false;
-    out.nodes[out.count++] = n;
-    front[fronts++] = n;
-    return true;
+    const float s = std::min(decisionMargin(p, v, n), parentMargin(n));
+    return e == Eval::Culled ? put(n | kFlag, false, s) : put(n, true, s);
   }
 
   bool descend(uint32_t n) {
@@ -473,7 +517,9 @@ Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& pa
   return selectImpl(out, nullptr, view, params, scratch, scratch_bytes);
 }
 
-size_t cutStateBytes(const HierarchyView& view) { return size_t(view.leaf_count) * 2 * sizeof(uint32_t); }
+size_t cutStateBytes(const HierarchyView& view) {
+  return size_t(view.leaf_count) * 2 * (sizeof(uint32_t) + sizeof(float));
+}
 
 Status initCutState(CutState& state, void* memory, size_t bytes, const HierarchyView& view) {
   state = CutState{};
@@ -481,6 +527,8 @@ Status initCutState(CutState& state, void* memory, size_t bytes, const Hierarchy
     return Status::BufferTooSmall;
   state.front = static_cast<uint32_t*>(memory);
   state.spare = state.front + view.leaf_count;
+  state.slack = reinterpret_cast<float*>(state.spare + view.leaf_count);
+  state.spare_slack = state.slack + view.leaf_count;
   state.capacity = view.leaf_count;
   return Status::Ok;
 }
@@ -498,8 +546,29 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   const Status os = checkOutput(out, scratch, scratch_bytes, v);
   if (os != Status::Ok) return os;
 
+  if (!state.slack || !state.spare_slack) return Status::BufferTooSmall;
+  // Motion since the slacks were computed: camera translation, and plane offsets at an
+  // unchanged orientation. Anything else invalidates them.
+  float motion = INFINITY;
+  const bool slack_ok = state.slack_valid != 0;
+  if (slack_ok && state.scale == p.scale && state.threshold == p.threshold &&
+      state.has_planes == uint32_t(p.cull)) {
+    const float dx = p.eye[0] - state.eye[0], dy = p.eye[1] - state.eye[1], dz = p.eye[2] - state.eye[2];
+    motion = std::sqrt(dx * dx + dy * dy + dz * dz);
+    for (int i = 0; p.cull && i < 6; ++i) {
+      const float* q = p.planes + 4 * i;
+      const float* o = state.planes + 4 * i;
+      if (q[0] != o[0] || q[1] != o[1] || q[2] != o[2]) {
+        motion = INFINITY;
+        break;
+      }
+      motion = std::max(motion, std::fabs(q[3] - o[3]));
+    }
+    motion = motion * (1.f + 1e-5f);
+  }
   void* aligned = alignUp(scratch, alignof(uint32_t), scratch_bytes);
-  Coherent co{v, p, out, state.spare, 0, state.capacity, static_cast<uint32_t*>(aligned), v.leaf_count, 0};
+  Coherent co{v, p, out, state.spare, 0, state.capacity, static_cast<uint32_t*>(aligned), v.leaf_count,
+              state.spare_slack};
   // One-entry cache: consecutive front nodes are often siblings sharing a parent.
   uint32_t cached_node = kNoNode;
   Eval cached_eval = Eval::Select;
@@ -513,15 +582,23 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   };
   bool ok = true, bad_state = false;
   for (uint32_t i = 0; i < state.count && ok; ++i) {
-    if (i + kPrefetchDistance < state.count) {
+    // Prefetch only entries that will be evaluated: kept ones never touch the hierarchy.
+    if (i + kPrefetchDistance < state.count &&
+        !(slack_ok && state.slack[i + kPrefetchDistance] - motion > 0.f)) {
       const uint32_t ahead = state.front[i + kPrefetchDistance] & kIndex;
       if (ahead < v.node_count) prefetchNode(v, ahead);
     }
-    const uint32_t n = state.front[i] & kIndex;
+    const uint32_t entry = state.front[i];
+    const uint32_t n = entry & kIndex;
     if (n >= v.node_count) {  // the caller's state memory was overwritten
       bad_state = true;
       ok = false;
       break;
+    }
+    const float left = slack_ok ? state.slack[i] - motion : -1.f;
+    if (left > 0.f) {  // nothing this entry depends on can have changed: keep it as it is
+      ok = co.put(entry, (entry & kFlag) == 0, left);
+      continue;
     }
     ++co.visited;
     Eval e = evaluate(p, v, n);
@@ -551,11 +628,19 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   out.visited = co.visited;
   if (!ok) {
     state.count = 0;
+    state.slack_valid = 0;
     out.count = 0;
     return bad_state ? Status::BadParams : Status::BufferTooSmall;
   }
   std::swap(state.front, state.spare);
+  std::swap(state.slack, state.spare_slack);
   state.count = co.fronts;
+  state.slack_valid = 1;
+  std::memcpy(state.eye, p.eye, sizeof(state.eye));
+  state.scale = p.scale;
+  state.threshold = p.threshold;
+  state.has_planes = p.cull ? 1u : 0u;
+  if (p.cull) std::memcpy(state.planes, p.planes, sizeof(state.planes));
   writeMorph(out, v, p);
   return Status::Ok;
 }

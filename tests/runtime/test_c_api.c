@@ -21,7 +21,7 @@ int fasCApiCheck(void) {
   static const float level_error[2] = {0.f, 2.f};
   static const uint32_t level_size[2] = {3, 1};
   unsigned char scratch[256];
-  uint32_t nodes[3], parents[3], state_memory[6];
+  uint32_t nodes[3], parents[3], state_memory[12];
   float morph[3], sphere[4];
   fas_hierarchy_view view;
   fas_hierarchy_array_sizes sizes;

@@ -321,6 +321,28 @@ TEST_CASE("selectCutCoherent") {
     const CutOutput b = roots.cut(v, params(48.1f, 40, 30));
     REQUIRE(a.count == b.count);
     REQUIRE(a.visited < b.visited);
+    // Once slacks are known, a tiny move re-evaluates only entries near a decision boundary.
+    const CutOutput c = coherent.coherent(v, params(48.12f, 40, 30));
+    REQUIRE(coherent.sorted(c) == roots.sorted(roots.cut(v, params(48.12f, 40, 30))));
+    REQUIRE(c.visited * 10 < c.count);
+  }
+  SECTION("a translating frustum at a fixed orientation keeps the cut exact") {
+    Rng rng{21};
+    const glm::mat4 proj = glm::perspective(0.9f, 1.5f, 0.5f, 500.f);
+    glm::vec3 eye(40, -30, 60);
+    for (int frame = 0; frame < 200; ++frame) {
+      eye += glm::vec3(rng.uniform(-0.3f, 0.5f), rng.uniform(-0.2f, 0.6f), rng.uniform(-0.4f, 0.2f));
+      if (frame == 120) eye = glm::vec3(10, 10, 20);  // a jump
+      const glm::mat4 vp = proj * glm::lookAt(eye, eye + glm::vec3(0.1f, 0.6f, -0.8f), glm::vec3(0, 0, 1));
+      float planes[24];
+      fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
+      ViewParams p = params(eye.x, eye.y, eye.z, 1.f);
+      p.frustum_planes = planes;
+      const CutOutput a = coherent.coherent(v, p);
+      const CutOutput b = roots.cut(v, p);
+      INFO("frame " << frame);
+      REQUIRE(coherent.sorted(a) == roots.sorted(b));
+    }
   }
   SECTION("a budget falls back to the from-roots cut and resets the state") {
     coherent.coherent(v, params(48, 40, 30));

@@ -77,11 +77,19 @@ typedef struct fas_cut_output {
   uint32_t visited;
 } fas_cut_output;
 
+/* Mirrors fas::rt::CutState; set up by fas_init_cut_state, then left to the library. */
 typedef struct fas_cut_state {
   uint32_t* front;
   uint32_t* spare;
+  float* slack;
+  float* spare_slack;
   uint32_t capacity;
   uint32_t count;
+  uint32_t slack_valid;
+  float eye[3];
+  float scale, threshold;
+  uint32_t has_planes;
+  float planes[24];
 } fas_cut_state;
 
 typedef struct fas_level_selector {

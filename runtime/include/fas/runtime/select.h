@@ -116,9 +116,23 @@ Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& pa
 struct CutState {
   uint32_t* front = nullptr;    // [count] previous front, top bit set = culled
   uint32_t* spare = nullptr;    // second buffer the next front is written to
+  float* slack = nullptr;       // [count] camera motion (model units) each front entry tolerates
+  float* spare_slack = nullptr;
   uint32_t capacity = 0;        // entries of each buffer (the leaf count)
   uint32_t count = 0;           // 0 = empty: the next call starts from the roots
+  // The view the slacks were computed for; a change of threshold, scale or plane normals
+  // makes the next call re-evaluate every entry.
+  uint32_t slack_valid = 0;
+  float eye[3] = {0.f, 0.f, 0.f};
+  float scale = 0.f, threshold = 0.f;
+  uint32_t has_planes = 0;
+  float planes[24] = {};
 };
+// Slack: the decisions of a front entry (its own and its parent's: refine sphere
+// |c - eye| = e s / threshold + r and the frustum planes' signed distances) cannot change
+// before the camera (or a plane, at fixed orientation) has moved that far, so an entry with
+// slack left is copied without touching the hierarchy. Frames with small motion and a fixed
+// view direction become a streaming copy of the front.
 size_t cutStateBytes(const HierarchyView& view);
 Status initCutState(CutState& state, void* memory, size_t bytes, const HierarchyView& view);
 Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& view,
