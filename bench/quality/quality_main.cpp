@@ -73,10 +73,14 @@ std::string fmt(double v, const char* f) {
   return buf;
 }
 
-void cutCloud(fas::SurfelCloud& out, const fas::SurfelHierarchy& h, size_t target) {
+// The live set of `h` closest to `target` surfels; returns how many of them are input surfels
+// that no collapse touched.
+size_t cutCloud(fas::SurfelCloud& out, const fas::SurfelHierarchy& h, size_t target) {
   const uint32_t k = fas::collapsesForCount(h, target);
   std::vector<uint32_t> nodes;
   fas::cutAfterCollapses(nodes, h, k);
+  size_t leaves = 0;
+  for (uint32_t n : nodes) leaves += n < h.leaf_count ? 1 : 0;
   out = fas::SurfelCloud{};
   out.has_color = h.surfels.has_color;
   out.resize(nodes.size());
@@ -89,6 +93,7 @@ void cutCloud(fas::SurfelCloud& out, const fas::SurfelHierarchy& h, size_t targe
     }
     out.radii[j] = h.surfels.radii[n];
   }
+  return leaves;
 }
 
 std::string tableHeader() {
@@ -225,6 +230,7 @@ int main(int argc, char** argv) {
     fas::ReferenceRenders reference;
     fas::renderReference(reference, original, eval_options);
     std::vector<Row> rows;
+    std::string leaf_note;
     for (double ratio : kRatios) {
       const size_t target = size_t(std::llround(ratio * double(original.size())));
       fas::SurfelCloud level;
@@ -236,10 +242,18 @@ int main(int argc, char** argv) {
         fas::evaluateLevel(r.eval, nullptr, original, reference, level, eval_options);
         rows.push_back(std::move(r));
       };
-      cutCloud(level, fas_h, target);
+      const size_t fas_leaves = cutCloud(level, fas_h, target);
+      const double fas_share = double(fas_leaves) / double(level.size());
       add("FAS");
-      cutCloud(level, rand_h, target);
+      const size_t rand_leaves = cutCloud(level, rand_h, target);
+      const double rand_share = double(rand_leaves) / double(level.size());
       add("RAND");
+      leaf_note += "At " + fmt(ratio * 100, "%.0f") + "%, " + fmt(100 * fas_share, "%.1f") + "% of FAS's and " +
+                   fmt(100 * rand_share, "%.1f") + "% of RAND's surfels are input surfels no collapse touched" +
+                   (level.size() > target + target / 100 ? " (RAND's forest ends at " + std::to_string(level.size()) +
+                                                               " roots: its cut cannot reach the target)"
+                                                         : "") +
+                   ". ";
       fas::voxelGridSimplify(level, original, target);
       add("VOXEL");
       fas::meshoptSimplifyPoints(level, original, target);
@@ -254,7 +268,7 @@ int main(int argc, char** argv) {
           std::to_string(original.size()) + " surfels, color: " + srep.color_source + ".\n\n";
     md += tableHeader();
     for (const Row& r : rows) md += tableRow(r);
-    md += "\n";
+    md += "\n" + leaf_note + "MESHOPT keeps a subset of the input, so its rev error is 0 by construction.\n\n";
     claims += "### " + std::string(spec.name) + "\n\n";
     for (double ratio : kRatios) {
       claims += verdict(rows, ratio, "geo rms", getGeo);
@@ -295,6 +309,18 @@ int main(int argc, char** argv) {
         col.x.push_back(alpha);
         col.y.push_back(e.set.color_rmse);
         std::fprintf(stderr, "%s: alpha %.2f geo %.4e color %.5f\n", spec.name, alpha, e.set.geo_rms, e.set.color_rmse);
+      }
+      {
+        // The voxel grid at the same count, for scale.
+        fas::SurfelCloud level;
+        fas::voxelGridSimplify(level, original, target);
+        fas::LevelEvaluation e;
+        fas::evaluateLevel(e, nullptr, original, reference, level, eval_options);
+        sweep_md += "| VOXEL | " + std::to_string(e.set.count) + " | " + fmt(e.set.geo_rms, "%.4e") + " | " +
+                    fmt(e.set.geo_max, "%.3e") + " | " + fmt(e.set.rev_rms, "%.4e") + " | " +
+                    fmt(e.set.normal_mean_deg, "%.2f") + " | " + fmt(e.set.color_rmse, "%.5f") + " | " +
+                    fmt(e.set.color_psnr, "%.2f") + " | " + fmt(e.set.coverage, "%.4f") + " | " +
+                    fmt(e.image_psnr, "%.2f") + " | " + fmt(e.image_ssim, "%.4f") + " |\n";
       }
       sweep_md += "\n";
       sweep_series.push_back(geo);
