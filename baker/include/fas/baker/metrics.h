@@ -62,7 +62,7 @@ void compareSurfelSets(SurfelSetError& out, const SurfelCloud& original, const S
 
 // For every query point (3 floats each), the index of the nearest disk of `disks` (as defined
 // above) and its distance d. `out_index` and `out_distance` get `query_count` entries each.
-// Exposed for the baselines and tools that need a nearest-disk lookup.
+// Exposed for tools and tests that need an exact nearest-disk lookup.
 void nearestDisks(uint32_t* out_index, float* out_distance, const float* query_points, size_t query_count,
                   const SurfelCloud& disks, uint32_t threads = 0);
 
