@@ -65,7 +65,10 @@ done
 
 # Seeds: made once per state folder; the corpus grows from them and is kept.
 if [ ! -d "$state/seeds" ]; then
+  rm -rf "$state/seeds.tmp"
   bash scripts/make-fuzz-seeds.sh "$state/seeds.tmp" >/dev/null
+  # Baked assets made by the asset writer (a small hand-built hierarchy, plain and compressed).
+  [ -x "$bin/fuzz_asset_seeds" ] && "$bin/fuzz_asset_seeds" "$state/seeds.tmp/asset"
   mv "$state/seeds.tmp" "$state/seeds"
 fi
 

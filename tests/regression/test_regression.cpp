@@ -13,6 +13,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "fas/formats/asset_reader.h"
 #include "fas/formats/gltf_reader.h"
 #include "fas/formats/io.h"
 #include "fas/formats/obj.h"
@@ -58,6 +59,13 @@ bool readWith(const std::string& reader, const std::string& path, fas::InputMode
   if (reader == "ply") return fas::readPly(path, model, report, error);
   if (reader == "gltf") return fas::readGltf(path, model, report, error);
   if (reader == "obj") return fas::readObj(path, "", model, report, error);
+  if (reader == "asset") {
+    // The baked-asset reader: success is reported as a model with the finest level's points.
+    fas::ReadAsset asset;
+    if (!fas::readAsset(path, asset, error)) return false;
+    if (!asset.level_points.empty()) model.positions = asset.level_points[0].positions;
+    return true;
+  }
   FAIL("unknown reader '" << reader << "' in expected.txt");
   return false;
 }
