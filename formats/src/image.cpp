@@ -5,11 +5,44 @@
 #include <stb_image.h>
 #include <stb_image_write.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "fas/formats/io.h"
 
 namespace fas {
+namespace {
+
+// stb allocates the whole decoded image from the header's size before it reads the pixel data,
+// so a 128-byte PNG claiming 16384x16384 cost a 1 GiB allocation (found by a fuzz seed,
+// tests/regression/hostile_png_16384_claim.gltf). This refuses sizes the bytes present cannot
+// hold, with bounds no real encoder beats:
+//  - PNG: the filtered scanlines (IHDR size, bit depth, channels) are deflated, and deflate
+//    expands at most 1032:1, so the IDAT chunks must hold raw / 1032 bytes;
+//  - JPEG: every 8x8 block of a component costs at least one bit (its DC code), so the file
+//    holds at least w * h / 512 bytes;
+//  - other stb formats (BMP, TGA, GIF, PSD, PNM): at most 8192 pixels per byte (GIF's LZW is
+//    the most compact, about 1365 pixels per byte at best).
+bool bytesCanHold(const uint8_t* data, size_t size, uint64_t w, uint64_t h) {
+  constexpr uint64_t kSlack = 4096;
+  if (size >= 33 && std::memcmp(data, "\x89PNG\r\n\x1a\n", 8) == 0) {
+    const unsigned depth = data[24], color = data[25];
+    const unsigned channels = color == 2 ? 3 : color == 4 ? 2 : color == 6 ? 4 : 1;
+    const uint64_t raw = h * (1 + (w * channels * std::max(depth, 1u) + 7) / 8);
+    uint64_t idat = 0;
+    for (size_t at = 8; at + 8 <= size;) {
+      const uint64_t len = uint64_t(data[at]) << 24 | uint64_t(data[at + 1]) << 16 | uint64_t(data[at + 2]) << 8 | data[at + 3];
+      if (std::memcmp(data + at + 4, "IDAT", 4) == 0) idat += std::min<uint64_t>(len, size - at - 8);
+      if (len > size - at - 8) break;
+      at += 12 + size_t(len);
+    }
+    return raw <= idat * 1032 + kSlack;
+  }
+  if (size >= 2 && data[0] == 0xFF && data[1] == 0xD8) return w * h <= uint64_t(size) * 512 + kSlack;
+  return w * h <= uint64_t(size) * 8192 + kSlack;
+}
+
+}  // namespace
 
 bool decodeImage(const uint8_t* data, size_t size, const std::string& name, Image& image,
                  std::string& error) {
@@ -52,6 +85,11 @@ bool decodeImage(const uint8_t* data, size_t size, const std::string& name, Imag
   if (width <= 0 || height <= 0 || uint64_t(width) * uint64_t(height) > kMaxImagePixels) {
     error = name + ": image is " + std::to_string(width) + "x" + std::to_string(height) +
             ", larger than the supported 16384x16384";
+    return false;
+  }
+  if (!bytesCanHold(data, size, uint64_t(width), uint64_t(height))) {
+    error = name + ": image header claims " + std::to_string(width) + "x" + std::to_string(height) +
+            " pixels, more than its " + std::to_string(size) + " bytes can hold (truncated or hostile)";
     return false;
   }
   stbi_uc* pixels = stbi_load_from_memory(data, length, &width, &height, &channels, 4);
