@@ -21,6 +21,8 @@
 # allocated), -max_len as below. A timeout is replayed alone three times before it counts: on
 # a loaded machine a run can be starved of CPU for a second; a timeout that does not reproduce
 # is kept under <state>/unconfirmed/ and the run goes on.
+# Stop a long run with kill -INT -- -<process group of fuzz.sh>: each fuzzer prints its final
+# statistics, its count is added to the totals, and the corpus is kept for the next run.
 # Exit status: 0 when no crash, leak, confirmed hang or sanitizer report; 1 otherwise.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -37,7 +39,7 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=$2; shift ;;
     --build-dir) build_dir=$2; shift ;;
     --no-build) build=0 ;;
-    -h | --help) sed -n '2,26p' "$0"; exit 0 ;;
+    -h | --help) sed -n '2,29p' "$0"; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) targets+=("$1") ;;
   esac
@@ -134,6 +136,11 @@ fuzz_one() {
     total=$(( $(cat "$state/$t.execs" 2>/dev/null || echo 0) + execs ))
     echo "$total" > "$state/$t.execs"
     [ $rc -eq 0 ] && break
+    # Stopped from outside (kill -INT): the count is recorded, the run ends here.
+    if grep -aq 'libFuzzer: run interrupted' "$log"; then
+      echo "fuzz $t: interrupted"
+      break
+    fi
     # A failure: a timeout that does not reproduce is set aside; anything else stops.
     local timeout_file
     timeout_file=$(ls -t "$art"/timeout-* 2>/dev/null | head -1 || true)
