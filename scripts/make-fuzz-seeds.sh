@@ -133,6 +133,15 @@ printf '\001\003\020\040\060\020\040\002\003\001\002\000\004\003\000\000\000\001
 printf '\001\001\377\000\000\000\100\004\004\004\004\004\004\004\004\004\004\004\004\004\004\004\004\003\001\000\001\002\000\000\000\000\000' > "$out/hierarchy/built_deep"
 printf '\000\001\000\000\000\001\000\000\000\001\000\000\000\001\000\000\000\000\000\000\000\001\000\377\377\377\377\001\000\000\000\000\000\001\000\000\000\000\000\001\000\000\000\000\000\001\000\000\000\000\000\004\000\000\000\000\000\000\000\000\000\000\000\000\000\200\077\000\000\000\000' > "$out/hierarchy/raw_one_node"
 
+# Command lines for fuzz_args: arguments separated by NUL bytes.
+printf 'in.ply\000out.glb' > "$out/args/bake_minimal"
+printf 'in.obj\000out.gltf\000--levels\0004\000--alpha=0.25\000--order\000random\000--seed\00042\000--compress\000-q' > "$out/args/bake_options"
+printf 'in.glb\000out.ply\000--ratios=1,0.5,0.125\000--threads=2\000--report\000r.json\000--texture\000t.png' > "$out/args/bake_ratios"
+printf -- '--info\000in.ply\000--json' > "$out/args/info_json"
+printf -- '--help' > "$out/args/help"
+printf -- '--version' > "$out/args/version"
+printf -- '--\000-in.ply\000-out.glb' > "$out/args/dashdash"
+
 for t in ply gltf obj hierarchy asset args; do
   echo "make-fuzz-seeds: $t: $(find "$out/$t" -type f | wc -l) seeds"
 done

@@ -12,7 +12,7 @@ endif()
 set(FAS_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers of the fuzz build")
 set(_fas_fuzz_flags -fsanitize=${FAS_FUZZ_SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
 
-foreach(lib fas_runtime fas_formats fas_baker)
+foreach(lib fas_runtime fas_formats fas_baker fas_bake_cli)
   if(TARGET ${lib})
     target_compile_options(${lib} PRIVATE ${_fas_fuzz_flags} -fsanitize=fuzzer-no-link)
   endif()
@@ -37,6 +37,11 @@ fas_add_fuzzer(fuzz_gltf SOURCES fuzz_gltf.cpp LIBS fas::formats)
 fas_add_fuzzer(fuzz_obj SOURCES fuzz_obj.cpp LIBS fas::formats)
 fas_add_fuzzer(fuzz_hierarchy SOURCES fuzz_hierarchy.cpp LIBS fas::runtime fas::data)
 fas_add_fuzzer(fuzz_asset SOURCES fuzz_asset.cpp LIBS fas::formats fas::runtime)
+
+# The fas-bake argument parser, when the CLI is part of this build (baker/cli, FAS_BUILD_CLI).
+if(TARGET fas_bake_cli)
+  fas_add_fuzzer(fuzz_args SOURCES fuzz_args.cpp LIBS fas_bake_cli fas::baker)
+endif()
 
 # Seeds for fuzz_asset, written by the asset writer (scripts/fuzz.sh runs it).
 add_executable(fas_fuzz_asset_seeds fuzz_asset_seeds.cpp)

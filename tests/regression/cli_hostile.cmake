@@ -1,0 +1,37 @@
+# One CLI check on a hostile input (registered by CMakeLists.txt when fas-bake is built):
+#   cmake -DFAS_BAKE=<fas-bake> -DINPUT=<file> -DOUTPUT=<out.glb> -DEXPECT_CODE=<n> [-DPREFIX=<text>] -P cli_hostile.cmake
+# fas-bake must exit with EXPECT_CODE (1 usage, 2 input, 3 output error), print exactly one line
+# on stderr starting with PREFIX (default "fas-bake: <INPUT>: "), and leave nothing in the
+# output's folder (no partial output, no temporary file).
+get_filename_component(out_dir "${OUTPUT}" DIRECTORY)
+if(NOT DEFINED PREFIX)
+  set(PREFIX "fas-bake: ${INPUT}: ")
+endif()
+if(NOT out_dir MATCHES "^/nonexistent")
+  file(REMOVE_RECURSE "${out_dir}")
+  file(MAKE_DIRECTORY "${out_dir}")
+endif()
+set(args "${INPUT}" "${OUTPUT}")
+if(INPUT STREQUAL "")
+  set(args)
+endif()
+execute_process(COMMAND "${FAS_BAKE}" ${args} -q
+  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 120)
+if(NOT rc STREQUAL "${EXPECT_CODE}")
+  message(FATAL_ERROR "fas-bake exited with '${rc}', expected ${EXPECT_CODE}; stderr: ${err}")
+endif()
+string(REGEX REPLACE "\n$" "" line "${err}")
+if(line STREQUAL "" OR line MATCHES "\n")
+  message(FATAL_ERROR "stderr is not exactly one line: '${err}'")
+endif()
+string(FIND "${line}" "${PREFIX}" at)
+if(NOT at EQUAL 0)
+  message(FATAL_ERROR "stderr does not start with '${PREFIX}': '${line}'")
+endif()
+if(NOT out_dir MATCHES "^/nonexistent")
+  file(GLOB left "${out_dir}/*")
+  if(left)
+    message(FATAL_ERROR "files left in the output folder: ${left}")
+  endif()
+endif()
+message(STATUS "ok: exit ${rc}: ${line}")
