@@ -38,6 +38,7 @@ constexpr uint32_t kChunkJson = 0x4E4F534A;     // "JSON"
 constexpr uint32_t kChunkBin = 0x004E4942;      // "BIN\0"
 constexpr int kMaxJsonDepth = 128;              // deeper nesting is hostile, not glTF
 constexpr uint64_t kMaxUnbackedCount = 1u << 24;  // elements of an accessor with no bufferView
+constexpr uint64_t kUnbackedPerByte = 64;          // ... and at most this many per byte of the file
 constexpr uint64_t kMaxVertices = 0xffffffffull;  // vertex indices are uint32
 
 // Extensions fas reads or can safely ignore when a file marks them required.
@@ -478,8 +479,13 @@ Reader::Span Reader::locate(const tinygltf::Accessor& acc, int index, size_t ele
   const std::string where = what + " (accessor " + std::to_string(index) + ")";
   Span span;
   if (acc.bufferView < 0) {
-    if (uint64_t(acc.count) > kMaxUnbackedCount)
-      fail(where + ": " + std::to_string(acc.count) + " elements without a bufferView");
+    // Elements without a bufferView are zeros that cost no bytes. Fuzzing showed a 250-byte file
+    // with three such accessors of 2^24 elements taking seconds and hundreds of MB (and handing
+    // the baker 16 M points), so they are also limited by the file's size.
+    const uint64_t limit = std::min<uint64_t>(kMaxUnbackedCount, kUnbackedPerByte * report_.file_bytes + 65536);
+    if (uint64_t(acc.count) > limit)
+      fail(where + ": " + std::to_string(acc.count) + " elements without a bufferView (at most " +
+           std::to_string(limit) + " for a file of " + std::to_string(report_.file_bytes) + " bytes)");
     return span;
   }
   if (size_t(acc.bufferView) >= gltf_.bufferViews.size())
