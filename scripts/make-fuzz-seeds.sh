@@ -22,6 +22,7 @@ for dir in "$root/tests/fuzz/seeds"/* "$root/tests/regression"; do
       *.gltf | *.glb) cp "$f" "$out/gltf/"; cp "$f" "$out/asset/" ;;
       *.obj) cp "$f" "$out/obj/" ;;
       *.hier) cp "$f" "$out/hierarchy/" ;;
+      *.gltf+bin) cp "$f" "$out/asset/" ;;
       *.args) cp "$f" "$out/args/" ;;
     esac
   done
