@@ -120,6 +120,11 @@ bool writePng(const std::string& path, const uint8_t* pixels, uint32_t width, ui
 }
 
 bool writePng(const std::string& path, const Image& image, std::string& error) {
+  if (image.rgba.size() != size_t(image.width) * image.height * 4) {
+    error = path + ": image buffer holds " + std::to_string(image.rgba.size()) + " bytes, not " +
+            std::to_string(image.width) + " x " + std::to_string(image.height) + " x 4";
+    return false;
+  }
   return writePng(path, image.rgba.data(), image.width, image.height, 4, error);
 }
 

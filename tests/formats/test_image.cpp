@@ -134,6 +134,14 @@ TEST_CASE("writePng and readImage") {
     REQUIRE_FALSE(fas::writePng(path, kRgba.data(), 3, 2, 4, error));
     CHECK_THAT(error, StartsWith(path + ": cannot write output"));
   }
+  SECTION("an Image whose buffer does not match its size is refused") {
+    fas::Image bad;
+    bad.width = 4;
+    bad.height = 4;
+    bad.rgba.resize(12);
+    REQUIRE_FALSE(fas::writePng(dir + "/bad.png", bad, error));
+    CHECK(error == dir + "/bad.png: image buffer holds 12 bytes, not 4 x 4 x 4");
+  }
   SECTION("a missing file is an error naming it") {
     REQUIRE_FALSE(fas::readImage(dir + "/none.png", image, error));
     CHECK_THAT(error, StartsWith(dir + "/none.png: cannot open file"));
