@@ -103,11 +103,14 @@ int main(int argc, char** argv) {
   // Baseline: meshopt_simplifyPoints to 10% on the same positions (best of 3).
   std::vector<unsigned int> kept(n);
   Timing meshopt{1e30, 1e30};
-  size_t meshopt_count = 0;
+  size_t meshopt_count = 0, meshopt_heap = 0;
   for (int rep = 0; rep < 3; ++rep) {
+    const size_t live0 = g_live.load();
+    g_peak.store(live0);
     const Timing t = timeIt([&] {
       meshopt_count = meshopt_simplifyPoints(kept.data(), surfels.positions.data(), n, 12, n / 10);
     });
+    meshopt_heap = g_peak.load() - live0;
     meshopt.wall = std::min(meshopt.wall, t.wall);
     meshopt.cpu = std::min(meshopt.cpu, t.cpu);
   }
@@ -137,8 +140,8 @@ int main(int argc, char** argv) {
   const Timing par = timeIt([&] { fas::simplify(hp, surfels, config, nullptr, &stats); });
 
   const fas::SimplifyStats& s = best_stats;
-  std::printf("meshopt_simplifyPoints to 10%%: %zu points, %.3f s wall, %.3f s cpu\n", meshopt_count, meshopt.wall,
-              meshopt.cpu);
+  std::printf("meshopt_simplifyPoints to 10%%: %zu points, %.3f s wall, %.3f s cpu, heap peak %.1f B/input point\n",
+              meshopt_count, meshopt.wall, meshopt.cpu, double(meshopt_heap) / double(n));
   std::printf("fas simplify, full hierarchy, 1 thread: %.3f s wall, %.3f s cpu, %.0f surfels/s (cpu)\n", one.wall,
               one.cpu, double(n) / one.cpu);
   std::printf("  phases (cpu): neighbors %.3f s, initial costs %.3f s, collapse loop %.3f s\n",
