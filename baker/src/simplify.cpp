@@ -10,8 +10,8 @@
 //     relation is symmetric, and a B_k that was rebuilt no longer needs to hear about members
 //     that were already dead when it was rebuilt), plus a free-listed chain of entries for every
 //     list created later;
-//   - heap of (cost, node, version) with lazy deletion: a node's version changes when its list
-//     is rebuilt, so older entries are recognized as stale when popped.
+//   - an indexed heap of (cost, node), one entry per queued node: a node leaves it when it is
+//     removed or its rebuilt list is empty, and moves in place when it is re-costed.
 //
 // Decisions on the paper's open points (paper-notes 8-10) are commented where they act.
 
@@ -51,16 +51,11 @@ double cpuNow() { return double(std::clock()) / CLOCKS_PER_SEC; }
 struct HeapEntry {
   float key;
   uint32_t node;
-  uint32_t version;
 };
-// std heap is a max-heap: "less" means "popped later". Cheapest first, ties by lower node index.
-struct HeapLater {
-  bool operator()(const HeapEntry& a, const HeapEntry& b) const {
-    if (a.key != b.key) return a.key > b.key;
-    if (a.node != b.node) return a.node > b.node;
-    return a.version > b.version;
-  }
-};
+// Cheapest first, ties by lower node index.
+inline bool heapBefore(const HeapEntry& a, const HeapEntry& b) {
+  return a.key != b.key ? a.key < b.key : a.node < b.node;
+}
 
 template <class T>
 size_t bytesOf(const std::vector<T>& v) {
@@ -88,9 +83,15 @@ class Simplifier {
   bool inPool(uint32_t n) const { return (list_begin_[n] & kPoolBit) != 0; }
   float costOf(const std::vector<uint32_t>& members) const;
   float keyFor(uint32_t node, float cost);
-  void push(uint32_t node, float cost) {
-    heap_.push_back({keyFor(node, cost), node, version_[node]});
-    std::push_heap(heap_.begin(), heap_.end(), HeapLater());
+  // Indexed binary heap: one entry per queued node (heap_pos_), so removed and re-costed
+  // neighborhoods are taken out or moved in place instead of leaving stale entries behind.
+  void push(uint32_t node, float cost);
+  void heapRemove(uint32_t node);
+  void siftUp(size_t k);
+  void siftDown(size_t k);
+  void heapPlace(size_t k, const HeapEntry& e) {
+    heap_[k] = e;
+    heap_pos_[e.node] = static_cast<uint32_t>(k);
   }
   // Gathers node n and the live members of its list.
   void gatherLive(std::vector<uint32_t>& members, uint32_t n) const;
@@ -115,7 +116,7 @@ class Simplifier {
 
   std::vector<float> lab_;    // OKLab color per node (empty when !has_color)
   std::vector<uint8_t> alive_;
-  std::vector<uint32_t> version_;
+  std::vector<uint32_t> heap_pos_;    // per node: index in heap_, kNone when not queued
   std::vector<uint32_t> mark_;        // per node: stamp of the collapse that touches it
   std::vector<uint64_t> list_begin_;  // per node: into lists_
   std::vector<uint32_t> list_size_;
@@ -180,12 +181,65 @@ void Simplifier::setList(uint32_t n, const std::vector<uint32_t>& list) {
   pool_.insert(pool_.end(), list.begin(), list.end());
   pool_live_ += list.size();
   for (uint32_t m : list) addReverse(m, n);
-  ++version_[n];  // older heap entries of n are stale now
   if (!list.empty()) {
     gatherLive(cost_members_, n);
     cost_live_[n] = list_live_[n];
     push(n, costOf(cost_members_));
+  } else {
+    heapRemove(n);  // paper-notes 10: a neighborhood without neighbors is never popped
   }
+}
+
+void Simplifier::siftUp(size_t k) {
+  const HeapEntry e = heap_[k];
+  while (k > 0) {
+    const size_t parent = (k - 1) / 2;
+    if (!heapBefore(e, heap_[parent])) break;
+    heapPlace(k, heap_[parent]);
+    k = parent;
+  }
+  heapPlace(k, e);
+}
+
+void Simplifier::siftDown(size_t k) {
+  const HeapEntry e = heap_[k];
+  const size_t n = heap_.size();
+  for (;;) {
+    size_t c = 2 * k + 1;
+    if (c >= n) break;
+    if (c + 1 < n && heapBefore(heap_[c + 1], heap_[c])) ++c;
+    if (!heapBefore(heap_[c], e)) break;
+    heapPlace(k, heap_[c]);
+    k = c;
+  }
+  heapPlace(k, e);
+}
+
+void Simplifier::push(uint32_t node, float cost) {
+  const HeapEntry e{keyFor(node, cost), node};
+  const uint32_t k = heap_pos_[node];
+  if (k == kNone) {
+    heap_.push_back(e);
+    heap_pos_[node] = static_cast<uint32_t>(heap_.size() - 1);
+    siftUp(heap_.size() - 1);
+  } else {
+    heap_[k] = e;
+    siftUp(k);
+    siftDown(heap_pos_[node]);
+  }
+}
+
+void Simplifier::heapRemove(uint32_t node) {
+  const uint32_t k = heap_pos_[node];
+  if (k == kNone) return;
+  heap_pos_[node] = kNone;
+  const HeapEntry last = heap_.back();
+  heap_.pop_back();
+  if (k == heap_.size()) return;
+  heap_[k] = last;
+  heap_pos_[last.node] = k;
+  siftUp(k);
+  siftDown(heap_pos_[last.node]);
 }
 
 void Simplifier::rebuildFromGrid(uint32_t n) {
@@ -215,7 +269,7 @@ void Simplifier::maybeCompact() {
 }
 
 void Simplifier::notePeak() {
-  size_t b = bytesOf(lab_) + bytesOf(alive_) + bytesOf(version_) + bytesOf(mark_) + bytesOf(list_begin_) +
+  size_t b = bytesOf(lab_) + bytesOf(alive_) + bytesOf(heap_pos_) + bytesOf(mark_) + bytesOf(list_begin_) +
              bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(cost_live_) + bytesOf(initial_begin_) + bytesOf(initial_count_) +
              bytesOf(lists_) + bytesOf(pool_) + peak_extra_ + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
              grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(rebuild_);
@@ -272,7 +326,7 @@ void Simplifier::collapse(uint32_t i) {
   }
   out_.child_offset.push_back(static_cast<uint32_t>(out_.children.size()));
   alive_.push_back(1);
-  version_.push_back(0);
+  heap_pos_.push_back(kNone);
   mark_.push_back(0);
   list_begin_.push_back(kPoolBit | pool_.size());
   list_size_.push_back(0);
@@ -283,6 +337,7 @@ void Simplifier::collapse(uint32_t i) {
   for (uint32_t m : members_) {
     alive_[m] = 0;
     mark_[m] = mark_member;
+    heapRemove(m);
     grid_.erase(m, sc.positions.data());
     if (inPool(m)) pool_live_ -= list_size_[m];
   }
@@ -404,8 +459,8 @@ void Simplifier::run() {
 
   alive_.reserve(cap);
   alive_.assign(n0_, 1);
-  version_.reserve(cap);
-  version_.assign(n0_, 0);
+  heap_pos_.reserve(cap);
+  heap_pos_.assign(n0_, kNone);
   mark_.reserve(cap);
   mark_.assign(n0_, 0);
   list_begin_.reserve(cap);
@@ -453,10 +508,13 @@ void Simplifier::run() {
     }
   }
   rng_ = cfg_.seed ^ 0x5851f42d4c957f2dull;
-  heap_.reserve(size_t(n0_) + n0_ / 2);
+  heap_.reserve(n0_);
   for (uint32_t i = 0; i < n0_; ++i)
-    if (list_size_[i] > 0) heap_.push_back({keyFor(i, cost0[i]), i, 0});
-  std::make_heap(heap_.begin(), heap_.end(), HeapLater());
+    if (list_size_[i] > 0) {
+      heap_pos_[i] = static_cast<uint32_t>(heap_.size());
+      heap_.push_back({keyFor(i, cost0[i]), i});
+    }
+  for (size_t k = heap_.size() / 2; k-- > 0;) siftDown(k);
   std::vector<float>().swap(cost0);
   st_.seconds_initial_costs = secondsSince(t1);
   st_.cpu_seconds_initial_costs = cpuNow() - c1;
@@ -468,11 +526,13 @@ void Simplifier::run() {
   const uint64_t report_every = std::max<uint64_t>(1, n0_ / 200);
   for (;;) {
     while (!heap_.empty()) {
-      std::pop_heap(heap_.begin(), heap_.end(), HeapLater());
-      const HeapEntry top = heap_.back();
-      heap_.pop_back();
+      const HeapEntry top = heap_[0];
       const uint32_t i = top.node;
-      if (!alive_[i] || top.version != version_[i] || list_live_[i] == 0) {
+      heapRemove(i);
+      // Dead owners leave the heap at once and all-virtual lists are rebuilt at once, so every
+      // queued neighborhood is live; the check only guards the invariant.
+      if (!alive_[i] || list_live_[i] == 0) {
+        assert(false);
         ++st_.stale_pops;
         continue;
       }

@@ -5,7 +5,7 @@
 //
 //   build exact neighbor lists B_i (Section 3), cost h_i for each (Section 4), heap H
 //   repeat until H holds no neighborhood with a live member besides its owner (paper-notes 9):
-//     pop the cheapest B_i; skip it if stale (owner removed / list rebuilt since)
+//     pop the cheapest B_i (an indexed heap: removed owners leave it, re-costed ones move)
 //     members = s_i + the *live* surfels listed in B_i (virtual copies cannot be removed again)
 //     new node s = representative(members) (Section 5.1); children of s = members
 //     B(s) = union of the members' lists - members, live entries only (Section 5.2); when that
@@ -68,7 +68,7 @@ struct SimplifyStats {
   double cpu_seconds_initial_costs = 0.0;
   double cpu_seconds_collapse = 0.0;
   uint64_t collapses = 0;
-  uint64_t stale_pops = 0;             // heap entries skipped (owner gone or list rebuilt)
+  uint64_t stale_pops = 0;             // popped entries that were not collapsible (0: the heap is indexed)
   uint64_t cost_refreshes = 0;         // re-queued after a re-cost (refresh_stale_costs)
   uint64_t collapses_with_virtual = 0; // collapsed neighborhoods that still listed virtual members
   uint64_t removed_members = 0;        // live surfels replaced, over all collapses
