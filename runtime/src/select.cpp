@@ -519,9 +519,13 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   }
   out.visited = co.visited;
   if (!ok) {
+    // The incremental update overflowed a buffer of selectCutBound entries. That cannot happen
+    // with nested bounds, but a validated hierarchy need not have them (validateHierarchy does
+    // not check nesting): fuzzing found such a file making this return BufferTooSmall although
+    // the caller's buffers had the documented size. Recompute from the roots instead, which
+    // always fits, and restart the coherent state from that cut.
     state.count = 0;
-    out.count = 0;
-    return Status::BufferTooSmall;
+    return selectImpl(out, &state, v, params, scratch, scratch_bytes);
   }
   std::swap(state.front, state.spare);
   state.count = co.fronts;

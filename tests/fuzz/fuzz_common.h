@@ -9,15 +9,22 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <stdexcept>
 #include <string>
 
 #include "fas/data/model.h"
 
 namespace fas::fuzz {
 
+// FAS_FUZZ_REPLAY: the target is compiled into the regression test, which wants an exception
+// (a test failure with the message) rather than an abort.
 [[noreturn]] inline void broken(const char* what, const std::string& detail = {}) {
+#ifdef FAS_FUZZ_REPLAY
+  throw std::runtime_error(std::string("fuzz invariant broken: ") + what + " " + detail);
+#else
   std::fprintf(stderr, "fuzz invariant broken: %s %s\n", what, detail.c_str());
   std::abort();
+#endif
 }
 
 inline void checkError(const std::string& error, const std::string& name) {

@@ -267,7 +267,9 @@ void select(Bytes& in, const HierarchyView& v) {
     CutOutput coherent = out;
     coherent.count = 0;
     const Status c = selectCutCoherent(coherent, state, v, params, scratch.data(), scratch.size());
-    if (c != s) broken("selectCutCoherent and selectCut disagree on the status");
+    if (c != s)
+      broken("selectCutCoherent and selectCut disagree on the status:",
+             std::string(statusString(c)) + " vs " + statusString(s) + " (frame " + std::to_string(frame) + ")");
     if (c == Status::Ok) checkCut(v, coherent);
     uint32_t level = 0;
     const Status l = selectLevel(&level, levels, v, params, sphere);

@@ -1,8 +1,10 @@
 # Replays every input of tests/regression/ (hostile hand-made files and every crash or hang the
 # fuzzers found) through its reader and checks the outcome listed in expected.txt.
 fas_add_test(test_regression
-  SOURCES test_regression.cpp
+  SOURCES test_regression.cpp ${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_hierarchy.cpp
   LIBS fas::formats fas::runtime)
+set_source_files_properties(${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_hierarchy.cpp PROPERTIES
+  COMPILE_DEFINITIONS FAS_FUZZ_REPLAY)
 
 # fas-bake on every hostile input of expected.txt that a reader refuses: exit code 2, one line
 # "fas-bake: <file>: <problem>" on stderr, no output file (cli_hostile.cmake). Plus one usage

@@ -19,6 +19,10 @@
 #include "fas/formats/obj.h"
 #include "fas/formats/ply.h"
 
+// The hierarchy fuzz target, compiled in with FAS_FUZZ_REPLAY (its checks throw): a .hier file
+// is one input of tests/fuzz/fuzz_hierarchy.cpp, replayed through validation and selection.
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
+
 namespace {
 
 const std::string kDir = std::string(FAS_TEST_SOURCE_DIR) + "/regression";
@@ -59,6 +63,14 @@ bool readWith(const std::string& reader, const std::string& path, fas::InputMode
   if (reader == "ply") return fas::readPly(path, model, report, error);
   if (reader == "gltf") return fas::readGltf(path, model, report, error);
   if (reader == "obj") return fas::readObj(path, "", model, report, error);
+  if (reader == "hierarchy") {
+    // "ok" means every check of the fuzz target held; a broken one throws with its message.
+    std::vector<uint8_t> bytes;
+    REQUIRE(fas::readFileBytes(path, bytes, error));
+    LLVMFuzzerTestOneInput(bytes.data(), bytes.size());
+    model.positions = {0.f, 0.f, 0.f};  // stands for "replayed"
+    return true;
+  }
   if (reader == "asset") {
     // The baked-asset reader: success is reported as a model with the finest level's points.
     fas::ReadAsset asset;
@@ -115,7 +127,8 @@ TEST_CASE("regression corpus: every file in the folder is listed in expected.txt
   while (const dirent* d = readdir(dir)) {
     const std::string name = d->d_name;
     if (name == "." || name == ".." || name == "expected.txt" || name == "CMakeLists.txt" ||
-        (name.size() > 4 && name.compare(name.size() - 4, 4, ".cpp") == 0))
+        (name.size() > 4 && name.compare(name.size() - 4, 4, ".cpp") == 0) ||
+        (name.size() > 6 && name.compare(name.size() - 6, 6, ".cmake") == 0))
       continue;
     if (!listed.count(name)) unlisted.push_back(name);
   }
