@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -208,6 +209,41 @@ void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfi
     out.levels[l].screen_coverage = float(c);
     previous = c;
   }
+}
+
+BakeConfig defaultBakeConfig() {
+  BakeConfig c;
+  c.simplify = defaultSimplifyConfig();
+  c.levels = defaultLevelConfig();
+  return c;
+}
+
+void bake(BakedAsset& out, BakeStats& stats, const InputModel& model, const BakeConfig& config,
+          const Context* context) {
+  using Clock = std::chrono::steady_clock;
+  auto seconds = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+  stats = BakeStats{};
+  SurfelizeOptions surfelize_options = config.surfelize;
+  SimplifyConfig simplify_config = config.simplify;
+  surfelize_options.threads = config.threads;
+  simplify_config.threads = config.threads;
+
+  const auto t0 = Clock::now();
+  SurfelCloud cloud;
+  surfelize(cloud, stats.surfelize, model, surfelize_options, context);
+  const auto t1 = Clock::now();
+  SurfelHierarchy hierarchy;
+  simplify(hierarchy, cloud, simplify_config, context, &stats.simplify);
+  cloud = SurfelCloud{};  // the hierarchy holds a copy of every input surfel
+  const auto t2 = Clock::now();
+  if (context) context->report("levels", 0.f);
+  buildBakedAsset(out, hierarchy, config.levels);
+  if (context) context->report("levels", 1.f);
+  const auto t3 = Clock::now();
+  stats.seconds_surfelize = seconds(t0, t1);
+  stats.seconds_simplify = seconds(t1, t2);
+  stats.seconds_levels = seconds(t2, t3);
+  stats.hierarchy_nodes = hierarchy.nodeCount();
 }
 
 void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const std::vector<double>& ratios) {

@@ -133,6 +133,13 @@ TEST_CASE("readAssetFromMemory") {
     REQUIRE(fas::readAsset(dir + "/my model#1.gltf", r, error));
     REQUIRE(r.asset.parent == a.parent);
   }
+  SECTION("a truncated .bin is rejected as truncated") {
+    const std::string dir = tempDir();
+    REQUIRE(fas::writeAsset(dir + "/m.gltf", a, {}, error));
+    REQUIRE(truncate((dir + "/m.bin").c_str(), 1000) == 0);
+    REQUIRE_FALSE(fas::readAsset(dir + "/m.gltf", r, error));
+    REQUIRE(error == dir + "/m.gltf: m.bin is shorter than its byteLength (truncated)");
+  }
   SECTION("a buffer uri leading out of the asset's directory is rejected") {
     const std::string dir = tempDir();
     REQUIRE(fas::writeAsset(dir + "/m.gltf", a, {}, error));

@@ -22,8 +22,12 @@
 #include <cstdint>
 #include <vector>
 
+#include "fas/baker/context.h"
+#include "fas/baker/simplify.h"
+#include "fas/baker/surfelize.h"
 #include "fas/data/asset.h"
 #include "fas/data/hierarchy.h"
+#include "fas/data/model.h"
 
 namespace fas {
 
@@ -76,6 +80,45 @@ void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfi
 
 // The same with the default tolerance and reference viewport.
 void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const std::vector<double>& ratios);
+
+// Every setting of a whole bake (input model -> BakedAsset), in one plain struct. fas-bake maps
+// its flags onto this; library users start from defaultBakeConfig().
+struct BakeConfig {
+  // Surfelization of the input (estimated normals and radii, texture sampling); see surfelize.h.
+  SurfelizeOptions surfelize;
+  // The simplifier (alpha, seed, collapse order, cost variant); see simplify.h.
+  SimplifyConfig simplify;
+  // Level ratios, error tolerance and reference viewport of the MSFT_screencoverage values.
+  LevelConfig levels;
+  // [Limit] bool. EXT_meshopt_compression + KHR_mesh_quantization in the written asset. Not used
+  // by bake(); the writer's option (formats/asset_writer.h), kept here so that one struct holds
+  // every setting of a pipeline step.
+  bool compress = false;
+  // [Limit] >= 0; 0 = hardware concurrency. [Units] threads. Overrides surfelize.threads and
+  // simplify.threads in bake(). The output does not depend on it.
+  uint32_t threads = 0;
+};
+
+// Defaults: defaultSimplifyConfig(), SurfelizeOptions{}, defaultLevelConfig(), no compression,
+// all hardware threads.
+BakeConfig defaultBakeConfig();
+
+// What bake() did, for `fas-bake --report`.
+struct BakeStats {
+  SurfelizeReport surfelize;
+  SimplifyStats simplify;
+  double seconds_surfelize = 0.0;  // [Units] s
+  double seconds_simplify = 0.0;   // [Units] s
+  double seconds_levels = 0.0;     // [Units] s
+  uint64_t hierarchy_nodes = 0;
+};
+
+// The whole baker: surfelize(model) -> simplify -> buildBakedAsset(config.levels). The model
+// must have at least one vertex with finite positions (the readers guarantee finiteness; the
+// CLI rejects empty inputs). Progress stages: "surfelize", "simplify", "levels".
+// Deterministic for any config.threads.
+void bake(BakedAsset& out, BakeStats& stats, const InputModel& model, const BakeConfig& config,
+          const Context* context = nullptr);
 
 // Bounding sphere of all the disks of a surfel set (center: bounding-box center), as
 // (x, y, z, radius). Used for the screen-coverage reference. Zero sphere for an empty set.

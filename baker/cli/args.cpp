@@ -1,0 +1,211 @@
+#include "args.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <string_view>
+
+#include "fas/formats/io.h"
+
+namespace fas::cli {
+
+const char* bakeUsage() {
+  return "usage: fas-bake INPUT OUTPUT [options]\n"
+         "       fas-bake --info INPUT [--json]\n"
+         "\n"
+         "Bakes a mesh or point set (PLY, glTF/GLB, OBJ) into a multi-level glTF point asset with\n"
+         "the whole surfel hierarchy inside. OUTPUT's extension picks the format: .gltf (with a .bin\n"
+         "beside it), .glb, or .ply (one PLY per level: NAME_lod0.ply ...).\n"
+         "\n"
+         "options:\n"
+         "  --levels N         number of levels, 1..32; level i keeps 4^-i of the surfels (default 5)\n"
+         "  --ratios R1,R2,..  explicit level ratios in (0, 1], strictly decreasing (overrides --levels)\n"
+         "  --alpha A          geometry (1) versus color (0) fidelity, 0..1 (default 0.5)\n"
+         "  --order fas|random collapse order: feature-adaptive cost (default) or seeded random\n"
+         "  --seed S           seed of the random choices, an unsigned integer (default 1)\n"
+         "  --threads T        worker threads, 0 = all cores (default 0); output does not depend on it\n"
+         "  --compress         EXT_meshopt_compression + KHR_mesh_quantization (glTF outputs)\n"
+         "  --texture PNG      texture image for an OBJ without .mtl\n"
+         "  --report FILE      write a JSON report (inputs, estimates, levels, timings, memory)\n"
+         "  -q, --quiet        print nothing but errors\n"
+         "  --info INPUT       print what is read and estimated from INPUT, without baking\n"
+         "  --json             with --info: print JSON\n"
+         "  -h, --help         print this help\n"
+         "  --version          print the version\n"
+         "\n"
+         "exit codes: 0 success, 1 usage error, 2 input error, 3 output error, 4 internal error\n";
+}
+
+namespace {
+
+bool parseUnsigned(std::string_view s, uint64_t max, uint64_t& out) {
+  if (s.empty() || s.size() > 20) return false;
+  uint64_t v = 0;
+  for (char c : s) {
+    if (c < '0' || c > '9') return false;
+    const uint64_t d = uint64_t(c - '0');
+    if (v > (max - d) / 10) return false;
+    v = v * 10 + d;
+  }
+  out = v;
+  return true;
+}
+
+bool parseDouble(const std::string& s, double& out) {
+  if (s.empty() || s.size() > 64) return false;
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s.c_str(), &end);
+  if (errno != 0 || end != s.c_str() + s.size() || !std::isfinite(v)) return false;
+  // strtod accepts hex floats and leading spaces; only plain decimal numbers are wanted here.
+  for (char c : s)
+    if (!((c >= '0' && c <= '9') || c == '.' || c == '-' || c == '+' || c == 'e' || c == 'E')) return false;
+  out = v;
+  return true;
+}
+
+}  // namespace
+
+ParseResult parseBakeArgs(int argc, const char* const* argv) {
+  ParseResult r;
+  ParsedArgs& a = r.args;
+  a.config = defaultBakeConfig();
+  auto fail = [&](std::string message) {
+    r.ok = false;
+    r.error = std::move(message);
+    return r;
+  };
+
+  std::vector<std::string> positional;
+  bool info = false, help = false, version = false, levels_given = false, ratios_given = false;
+  uint64_t levels = 5;
+  bool options_done = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i] ? argv[i] : "";
+    if (options_done || arg.empty() || arg[0] != '-' || arg == "-") {
+      positional.push_back(arg);
+      continue;
+    }
+    if (arg == "--") {
+      options_done = true;
+      continue;
+    }
+    std::string name = arg, value;
+    bool has_value = false;
+    if (arg.rfind("--", 0) == 0) {
+      const size_t eq = arg.find('=');
+      if (eq != std::string::npos) {
+        name = arg.substr(0, eq);
+        value = arg.substr(eq + 1);
+        has_value = true;
+      }
+    }
+    const bool takes_value = name == "--levels" || name == "--ratios" || name == "--alpha" || name == "--order" ||
+                             name == "--seed" || name == "--threads" || name == "--texture" || name == "--report";
+    const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
+                         name == "--info" || name == "-h" || name == "--help" || name == "--version";
+    if (!takes_value && !is_flag) return fail("unknown option \"" + name + "\"");
+    if (is_flag && has_value) return fail(name + " takes no value");
+    if (takes_value && !has_value) {
+      if (i + 1 >= argc || !argv[i + 1]) return fail(name + " needs a value");
+      value = argv[++i];
+      has_value = true;
+    }
+    if (name == "--levels") {
+      if (!parseUnsigned(value, 1000, levels) || levels < 1 || levels > 32)
+        return fail("--levels: expected an integer from 1 to 32, got \"" + value + "\"");
+      levels_given = true;
+    } else if (name == "--ratios") {
+      std::vector<double> ratios;
+      size_t start = 0;
+      while (true) {
+        const size_t comma = value.find(',', start);
+        const std::string item = value.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        double v = 0;
+        if (!parseDouble(item, v)) return fail("--ratios: \"" + item + "\" is not a number");
+        ratios.push_back(v);
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+        if (ratios.size() > 32) break;
+      }
+      const char* why = nullptr;
+      if (!validateLevelRatios(ratios, &why)) return fail(std::string("--ratios: ") + why);
+      a.config.levels.ratios = ratios;
+      ratios_given = true;
+    } else if (name == "--alpha") {
+      double v = 0;
+      if (!parseDouble(value, v) || v < 0.0 || v > 1.0)
+        return fail("--alpha: expected a number from 0 to 1, got \"" + value + "\"");
+      a.config.simplify.alpha = float(v);
+    } else if (name == "--order") {
+      if (value == "fas") a.config.simplify.order = CollapseOrder::Cost;
+      else if (value == "random") a.config.simplify.order = CollapseOrder::Random;
+      else return fail("--order: expected \"fas\" or \"random\", got \"" + value + "\"");
+    } else if (name == "--seed") {
+      uint64_t v = 0;
+      if (!parseUnsigned(value, UINT64_MAX, v)) return fail("--seed: expected an unsigned integer, got \"" + value + "\"");
+      a.config.simplify.seed = v;
+    } else if (name == "--threads") {
+      uint64_t v = 0;
+      if (!parseUnsigned(value, 4096, v)) return fail("--threads: expected an integer from 0 to 4096, got \"" + value + "\"");
+      a.config.threads = uint32_t(v);
+    } else if (name == "--texture") {
+      if (value.empty()) return fail("--texture: empty path");
+      a.texture = value;
+    } else if (name == "--report") {
+      if (value.empty()) return fail("--report: empty path");
+      a.report_path = value;
+    } else if (name == "--compress") {
+      a.config.compress = true;
+    } else if (name == "-q" || name == "--quiet") {
+      a.quiet = true;
+    } else if (name == "--json") {
+      a.json = true;
+    } else if (name == "--info") {
+      info = true;
+    } else if (name == "-h" || name == "--help") {
+      help = true;
+    } else if (name == "--version") {
+      version = true;
+    }
+  }
+
+  if (help) {
+    a.mode = Mode::Help;
+    r.ok = true;
+    return r;
+  }
+  if (version) {
+    a.mode = Mode::Version;
+    r.ok = true;
+    return r;
+  }
+  if (ratios_given && levels_given && levels != a.config.levels.ratios.size())
+    return fail("--levels " + std::to_string(levels) + " disagrees with the " +
+                std::to_string(a.config.levels.ratios.size()) + " values of --ratios");
+  if (!ratios_given) a.config.levels.ratios = defaultLevelRatios(uint32_t(levels));
+
+  if (info) {
+    if (positional.size() != 1) return fail("--info needs exactly one INPUT");
+    if (!a.report_path.empty() || a.config.compress) return fail("--report and --compress need a bake, not --info");
+    a.mode = Mode::Info;
+    a.input = positional[0];
+    r.ok = true;
+    return r;
+  }
+  if (a.json) return fail("--json only goes with --info");
+  if (positional.size() < 2) return fail(positional.empty() ? "missing INPUT and OUTPUT (see --help)" : "missing OUTPUT");
+  if (positional.size() > 2) return fail("unexpected argument \"" + positional[2] + "\"");
+  a.mode = Mode::Bake;
+  a.input = positional[0];
+  a.output = positional[1];
+  if (a.input.empty() || a.output.empty()) return fail("empty file name");
+  const std::string ext = fileExtension(a.output);
+  if (ext != ".gltf" && ext != ".glb" && ext != ".ply")
+    return fail("OUTPUT \"" + a.output + "\" must end in .gltf, .glb or .ply");
+  if (a.config.compress && ext == ".ply") return fail("--compress applies to .gltf and .glb outputs only");
+  r.ok = true;
+  return r;
+}
+
+}  // namespace fas::cli

@@ -1,0 +1,108 @@
+#include <catch2/catch.hpp>
+
+#include <string>
+#include <vector>
+
+#include "args.h"
+#include "common/synthetic.h"
+
+namespace {
+
+fas::cli::ParseResult parse(std::vector<std::string> args) {
+  args.insert(args.begin(), "fas-bake");
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  return fas::cli::parseBakeArgs(int(argv.size()), argv.data());
+}
+
+}  // namespace
+
+TEST_CASE("parseBakeArgs") {
+  SECTION("two file names bake with the default config") {
+    const auto r = parse({"in.ply", "out.glb"});
+    REQUIRE(r.ok);
+    REQUIRE(r.args.mode == fas::cli::Mode::Bake);
+    REQUIRE(r.args.input == "in.ply");
+    REQUIRE(r.args.output == "out.glb");
+    REQUIRE(r.args.config.levels.ratios == fas::defaultLevelRatios(5));
+    REQUIRE(r.args.config.simplify.order == fas::CollapseOrder::Cost);
+    REQUIRE_FALSE(r.args.config.compress);
+  }
+  SECTION("every flag maps onto the config, with a value after a space or '='") {
+    const auto r = parse({"--levels=3", "--alpha", "0.25", "--order", "random", "--seed", "18446744073709551615",
+                          "--threads=2", "--compress", "--texture", "t.png", "--report", "r.json", "-q", "in.obj", "out.gltf"});
+    REQUIRE(r.ok);
+    REQUIRE(r.args.config.levels.ratios == fas::defaultLevelRatios(3));
+    REQUIRE(r.args.config.simplify.alpha == 0.25f);
+    REQUIRE(r.args.config.simplify.order == fas::CollapseOrder::Random);
+    REQUIRE(r.args.config.simplify.seed == 18446744073709551615ull);
+    REQUIRE(r.args.config.threads == 2);
+    REQUIRE(r.args.config.compress);
+    REQUIRE(r.args.texture == "t.png");
+    REQUIRE(r.args.report_path == "r.json");
+    REQUIRE(r.args.quiet);
+  }
+  SECTION("--ratios overrides --levels and must agree with it when both are given") {
+    auto r = parse({"--ratios", "1,0.5,0.1", "a.ply", "b.glb"});
+    REQUIRE(r.ok);
+    REQUIRE(r.args.config.levels.ratios == std::vector<double>{1.0, 0.5, 0.1});
+    REQUIRE(parse({"--levels", "3", "--ratios", "1,0.5,0.1", "a.ply", "b.glb"}).ok);
+    r = parse({"--levels", "4", "--ratios", "1,0.5,0.1", "a.ply", "b.glb"});
+    REQUIRE_FALSE(r.ok);
+    REQUIRE(r.error.find("disagrees") != std::string::npos);
+  }
+  SECTION("bad values are usage errors naming the flag") {
+    for (const auto& bad : std::vector<std::vector<std::string>>{
+             {"--levels", "0"}, {"--levels", "33"}, {"--levels", "2x"}, {"--alpha", "1.5"}, {"--alpha", "nan"},
+             {"--alpha", "0x1p-2"}, {"--ratios", "1,,0.5"}, {"--ratios", "0.5,1"}, {"--ratios", "1,0"},
+             {"--order", "cost"}, {"--seed", "-3"}, {"--seed", "18446744073709551616"}, {"--threads", "99999"}}) {
+      const auto r = parse({bad[0], bad[1], "a.ply", "b.glb"});
+      INFO(bad[0] << " " << bad[1]);
+      REQUIRE_FALSE(r.ok);
+      REQUIRE(r.error.find(bad[0] + ":") == 0);
+    }
+  }
+  SECTION("unknown flags, missing values and wrong file counts are usage errors") {
+    REQUIRE_FALSE(parse({"--nope", "a.ply", "b.glb"}).ok);
+    REQUIRE_FALSE(parse({"a.ply", "b.glb", "--levels"}).ok);
+    REQUIRE_FALSE(parse({"a.ply"}).ok);
+    REQUIRE_FALSE(parse({}).ok);
+    REQUIRE_FALSE(parse({"a.ply", "b.glb", "c.glb"}).ok);
+    REQUIRE_FALSE(parse({"--compress=1", "a.ply", "b.glb"}).ok);
+    REQUIRE_FALSE(parse({"a.ply", "b.obj"}).ok);
+    REQUIRE_FALSE(parse({"--compress", "a.ply", "b.ply"}).ok);
+    REQUIRE_FALSE(parse({"--json", "a.ply", "b.glb"}).ok);
+  }
+  SECTION("--info takes one input, --json optional") {
+    auto r = parse({"--info", "a.ply", "--json"});
+    REQUIRE(r.ok);
+    REQUIRE(r.args.mode == fas::cli::Mode::Info);
+    REQUIRE(r.args.input == "a.ply");
+    REQUIRE(r.args.json);
+    REQUIRE_FALSE(parse({"--info"}).ok);
+    REQUIRE_FALSE(parse({"--info", "a.ply", "b.glb"}).ok);
+  }
+  SECTION("--help and --version win over everything else") {
+    REQUIRE(parse({"--help", "--nothing-else-matters"}).ok == false);  // unknown flags still fail first
+    REQUIRE(parse({"a.ply", "-h"}).args.mode == fas::cli::Mode::Help);
+    REQUIRE(parse({"--version"}).args.mode == fas::cli::Mode::Version);
+  }
+  SECTION("a double dash ends the options, so file names may start with '-'") {
+    const auto r = parse({"--", "-in.ply", "-out.glb"});
+    REQUIRE(r.ok);
+    REQUIRE(r.args.input == "-in.ply");
+  }
+  SECTION("random argument vectors never crash and fail with a message") {
+    fas::test::Rng rng(3);
+    const std::vector<std::string> pieces = {"--levels", "--ratios", "--alpha", "--order", "--seed", "--threads", "--info",
+                                             "--json", "-q", "--compress", "a.ply", "b.glb", "5", "0.5", "1,0.5", "=", "--",
+                                             "", "-", "--levels=", "--x", "random", "fas", "c.gltf", "1e999"};
+    for (int t = 0; t < 2000; ++t) {
+      std::vector<std::string> args;
+      const int n = int(rng.next() % 7);
+      for (int i = 0; i < n; ++i) args.push_back(pieces[rng.next() % pieces.size()]);
+      const auto r = parse(args);
+      if (!r.ok) REQUIRE_FALSE(r.error.empty());
+    }
+  }
+}
