@@ -64,6 +64,28 @@ bool parseDouble(const std::string& s, double& out) {
   return true;
 }
 
+// An argument as it appears in a message: in quotes, control characters as \xNN (so the message
+// stays one line whatever argv holds), cut after 80 bytes.
+std::string quoted(std::string_view s) {
+  static const char* hex = "0123456789abcdef";
+  std::string q = "\"";
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (i == 80) {
+      q += "...";
+      break;
+    }
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c < 0x20 || c == 0x7f || c == '"' || c == '\\') {
+      q += "\\x";
+      q += hex[c >> 4];
+      q += hex[c & 15];
+    } else {
+      q += char(c);
+    }
+  }
+  return q + "\"";
+}
+
 }  // namespace
 
 ParseResult parseBakeArgs(int argc, const char* const* argv) {
@@ -104,7 +126,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
                              name == "--seed" || name == "--threads" || name == "--texture" || name == "--report";
     const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
                          name == "--info" || name == "-h" || name == "--help" || name == "--version";
-    if (!takes_value && !is_flag) return fail("unknown option \"" + name + "\"");
+    if (!takes_value && !is_flag) return fail("unknown option " + quoted(name));
     if (is_flag && has_value) return fail(name + " takes no value");
     if (takes_value && !has_value) {
       if (i + 1 >= argc || !argv[i + 1]) return fail(name + " needs a value");
@@ -113,7 +135,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
     }
     if (name == "--levels") {
       if (!parseUnsigned(value, 1000, levels) || levels < 1 || levels > 32)
-        return fail("--levels: expected an integer from 1 to 32, got \"" + value + "\"");
+        return fail("--levels: expected an integer from 1 to 32, got " + quoted(value));
       levels_given = true;
     } else if (name == "--ratios") {
       std::vector<double> ratios;
@@ -122,7 +144,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
         const size_t comma = value.find(',', start);
         const std::string item = value.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
         double v = 0;
-        if (!parseDouble(item, v)) return fail("--ratios: \"" + item + "\" is not a number");
+        if (!parseDouble(item, v)) return fail("--ratios: " + quoted(item) + " is not a number");
         ratios.push_back(v);
         if (comma == std::string::npos) break;
         start = comma + 1;
@@ -135,19 +157,19 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
     } else if (name == "--alpha") {
       double v = 0;
       if (!parseDouble(value, v) || v < 0.0 || v > 1.0)
-        return fail("--alpha: expected a number from 0 to 1, got \"" + value + "\"");
+        return fail("--alpha: expected a number from 0 to 1, got " + quoted(value));
       a.config.simplify.alpha = float(v);
     } else if (name == "--order") {
       if (value == "fas") a.config.simplify.order = CollapseOrder::Cost;
       else if (value == "random") a.config.simplify.order = CollapseOrder::Random;
-      else return fail("--order: expected \"fas\" or \"random\", got \"" + value + "\"");
+      else return fail("--order: expected \"fas\" or \"random\", got " + quoted(value));
     } else if (name == "--seed") {
       uint64_t v = 0;
-      if (!parseUnsigned(value, UINT64_MAX, v)) return fail("--seed: expected an unsigned integer, got \"" + value + "\"");
+      if (!parseUnsigned(value, UINT64_MAX, v)) return fail("--seed: expected an unsigned integer, got " + quoted(value));
       a.config.simplify.seed = v;
     } else if (name == "--threads") {
       uint64_t v = 0;
-      if (!parseUnsigned(value, 4096, v)) return fail("--threads: expected an integer from 0 to 4096, got \"" + value + "\"");
+      if (!parseUnsigned(value, 4096, v)) return fail("--threads: expected an integer from 0 to 4096, got " + quoted(value));
       a.config.threads = uint32_t(v);
     } else if (name == "--texture") {
       if (value.empty()) return fail("--texture: empty path");
@@ -195,14 +217,14 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
   }
   if (a.json) return fail("--json only goes with --info");
   if (positional.size() < 2) return fail(positional.empty() ? "missing INPUT and OUTPUT (see --help)" : "missing OUTPUT");
-  if (positional.size() > 2) return fail("unexpected argument \"" + positional[2] + "\"");
+  if (positional.size() > 2) return fail("unexpected argument " + quoted(positional[2]));
   a.mode = Mode::Bake;
   a.input = positional[0];
   a.output = positional[1];
   if (a.input.empty() || a.output.empty()) return fail("empty file name");
   const std::string ext = fileExtension(a.output);
   if (ext != ".gltf" && ext != ".glb" && ext != ".ply")
-    return fail("OUTPUT \"" + a.output + "\" must end in .gltf, .glb or .ply");
+    return fail("OUTPUT " + quoted(a.output) + " must end in .gltf, .glb or .ply");
   if (a.config.compress && ext == ".ply") return fail("--compress applies to .gltf and .glb outputs only");
   r.ok = true;
   return r;

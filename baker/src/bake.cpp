@@ -13,6 +13,7 @@
 #include <limits>
 
 #include "fas/baker/cut.h"
+#include "fas/runtime/hierarchy.h"
 
 namespace fas {
 
@@ -107,6 +108,9 @@ void computeBounds(std::vector<float>& bounds, const SurfelHierarchy& h) {
     // child's sphere poke out of its parent's.
     out[3] = h.child_offset[i] == h.child_offset[i + 1] ? h.surfels.radii[i]
                                                         : std::nextafter(float(r), kInf);
+    // The runtime's validator checks nesting with this exact predicate; make sure it holds.
+    for (uint32_t k = h.child_offset[i]; k < h.child_offset[i + 1]; ++k)
+      while (!rt::sphereContains(out, &bounds[4 * size_t(h.children[k])])) out[3] = std::nextafter(out[3], kInf);
   }
 }
 

@@ -12,6 +12,7 @@ using namespace fas::rt;
 static_assert(FAS_HIERARCHY_VERSION == kHierarchyVersion, "C and C++ versions differ");
 static_assert(FAS_NO_NODE == kNoNode, "C and C++ sentinels differ");
 static_assert(int(FAS_BAD_PARAMS) == int(Status::BadParams), "C and C++ status codes differ");
+static_assert(int(FAS_NOT_NESTED) == int(Status::NotNested), "C and C++ status codes differ");
 static_assert(int(FAS_TRUNCATED) == int(Status::Truncated), "C and C++ status codes differ");
 static_assert(int(FAS_BUFFER_TOO_SMALL) == int(Status::BufferTooSmall), "C and C++ status codes differ");
 

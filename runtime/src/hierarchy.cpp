@@ -19,8 +19,14 @@ const char* statusString(Status status) {
     case Status::BufferTooSmall: return "buffer too small";
     case Status::Truncated: return "a hierarchy array is shorter than its count";
     case Status::BadParams: return "invalid view parameters";
+    case Status::NotNested: return "a child's bounding sphere is not inside its parent's";
   }
   return "unknown status";
+}
+
+bool sphereContains(const float outer[4], const float inner[4]) {
+  const double dx = double(inner[0]) - outer[0], dy = double(inner[1]) - outer[1], dz = double(inner[2]) - outer[2];
+  return std::sqrt(dx * dx + dy * dy + dz * dz) + double(inner[3]) <= double(outer[3]);
 }
 
 size_t validateScratchBound(uint32_t node_count) { return size_t(node_count) * sizeof(uint8_t); }
@@ -69,6 +75,7 @@ Status validateHierarchy(const HierarchyView& v, void* scratch, size_t scratch_b
       if (seen[c] || v.parent[c] != i) return Status::BadTopology;
       seen[c] = 1;
       if (v.error[c] > v.error[i]) return Status::NotMonotone;
+      if (!sphereContains(v.bounds + 4 * size_t(i), v.bounds + 4 * size_t(c))) return Status::NotNested;
     }
   }
   // Each non-root node must be listed as a child exactly once.

@@ -73,6 +73,14 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE_FALSE(parse({"--compress", "a.ply", "b.ply"}).ok);
     REQUIRE_FALSE(parse({"--json", "a.ply", "b.glb"}).ok);
   }
+  SECTION("an argument with control characters is quoted on one line, escaped") {
+    const auto r = parse({"-out\nput\r\x01", "in.ply", "out.glb"});
+    REQUIRE_FALSE(r.ok);
+    REQUIRE(r.error == "unknown option \"-out\\x0aput\\x0d\\x01\"");
+    const auto long_value = parse({"--levels", std::string(200, '9'), "in.ply", "out.glb"});
+    REQUIRE_FALSE(long_value.ok);
+    REQUIRE(long_value.error == "--levels: expected an integer from 1 to 32, got \"" + std::string(80, '9') + "...\"");
+  }
   SECTION("--info takes one input, --json optional") {
     auto r = parse({"--info", "a.ply", "--json"});
     REQUIRE(r.ok);

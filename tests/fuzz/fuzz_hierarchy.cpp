@@ -128,8 +128,18 @@ void build(Bytes& in, HierarchyView& view, Arrays& a) {
     for (uint32_t c = 0; c < children; ++c) {
       a.parent.push_back(i);
       a.error.push_back(a.error[i] * float(in.byte()) / 255.f);
+      // Nested, as validateHierarchy requires (the overwrites below may break it): the center
+      // moves by at most 0.87 r, the radius fits in what is left.
+      const size_t child = a.bounds.size();
       for (int k = 0; k < 3; ++k) a.bounds.push_back(a.bounds[4 * i + k] + (float(in.byte()) - 128.f) / 256.f * a.bounds[4 * i + 3]);
-      a.bounds.push_back(a.bounds[4 * i + 3] * float(in.byte()) / 255.f);
+      const float dx = a.bounds[child] - a.bounds[4 * i], dy = a.bounds[child + 1] - a.bounds[4 * i + 1],
+                  dz = a.bounds[child + 2] - a.bounds[4 * i + 2];
+      const float room = std::max(0.f, a.bounds[4 * i + 3] - std::sqrt(dx * dx + dy * dy + dz * dz));
+      a.bounds.push_back(room * float(in.byte()) / 255.f);
+      while (a.bounds[child + 3] > 0.f && !sphereContains(&a.bounds[4 * i], &a.bounds[child]))
+        a.bounds[child + 3] = std::nextafter(a.bounds[child + 3], 0.f);
+      if (!sphereContains(&a.bounds[4 * i], &a.bounds[child]))  // float center rounding
+        for (int k = 0; k < 4; ++k) a.bounds[child + k] = a.bounds[4 * i + k];
     }
   }
   const uint32_t n = uint32_t(a.parent.size());

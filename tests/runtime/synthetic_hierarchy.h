@@ -91,6 +91,9 @@ inline void finishBottomUp(SyntheticHierarchy& s, bool with_surfels) {
       rf = std::max(rf, std::sqrt(dx * dx + dy * dy + dz * dz) + ch[3]);
     }
     b[3] = rf;
+    // validateHierarchy checks nesting in double (rt::sphereContains).
+    for (const float* ch : {a, e})
+      while (!rt::sphereContains(b, ch)) rf = b[3] = std::nextafter(rf, INFINITY);
     s.error[i] = kErrorScale * rf;
     s.step[i] = uint32_t(n - i);
     if (with_surfels) {

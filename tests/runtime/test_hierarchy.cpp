@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <string>
 #include <vector>
 
 #include "fas/runtime/hierarchy.h"
@@ -67,6 +68,12 @@ TEST_CASE("validateHierarchy") {
   SECTION("a child error above its parent's is rejected") {
     t.error[3] = 5.f;
     REQUIRE(t.validate() == Status::NotMonotone);
+  }
+  SECTION("a child sphere poking out of its parent's is rejected") {
+    t.bounds[4 * 3 + 3] = 1e3f;
+    REQUIRE(t.validate() == Status::NotNested);
+    REQUIRE(std::string(fas::rt::statusString(Status::NotNested)) ==
+            "a child's bounding sphere is not inside its parent's");
   }
   SECTION("a scratch buffer that is too small is reported") {
     REQUIRE(fas::rt::validateHierarchy(t.view(), t.scratch.data(), 2) == Status::BufferTooSmall);

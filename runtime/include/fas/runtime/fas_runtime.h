@@ -28,7 +28,8 @@ typedef enum fas_status {
   FAS_NON_FINITE,
   FAS_BUFFER_TOO_SMALL,
   FAS_TRUNCATED,
-  FAS_BAD_PARAMS
+  FAS_BAD_PARAMS,
+  FAS_NOT_NESTED
 } fas_status;
 
 /* Mirrors fas::rt::HierarchyView (fields and meanings identical). */

@@ -29,6 +29,7 @@ enum class Status : uint32_t {
   BufferTooSmall,    // caller-provided output or scratch memory is too small
   Truncated,         // a count needs more elements than the array provided holds
   BadParams,         // view parameters are not finite or out of range (selection only)
+  NotNested,         // a child's bounding sphere is not inside its parent's
 };
 
 // Nodes are limited to 2^31 so the selection can keep a flag in the top bit of an index.
@@ -46,12 +47,18 @@ struct HierarchyView {
   const uint32_t* child_count = nullptr;  // node_count
   const uint32_t* step = nullptr;         // node_count: collapse step that made the node, 0 for leaves
   const float* error = nullptr;           // node_count, model units, never smaller than a child's
-  const float* bounds = nullptr;          // 4 * node_count: sphere (x, y, z, radius) around all descendant disks
+  const float* bounds = nullptr;          // 4 * node_count: sphere (x, y, z, radius) around all descendant disks,
+                                          // containing each child's sphere (see sphereContains)
 
   uint32_t level_count = 0;               // discrete levels, finest first
   const float* level_error = nullptr;     // level_count: geometric error of each level, model units
   const uint32_t* level_size = nullptr;   // level_count: surfel count of each level
 };
+
+// Whether sphere `outer` (x, y, z, radius) contains sphere `inner`, evaluated in double exactly
+// as validateHierarchy does: |c_outer - c_inner| + r_inner <= r_outer. A writer rounds each
+// parent radius up until this holds for every child (the baker does).
+bool sphereContains(const float outer[4], const float inner[4]);
 
 // Element counts of the arrays behind a HierarchyView, as the file or blob provided them (for
 // a glTF accessor: its count times its components). Passing them to validateHierarchy turns a
@@ -72,7 +79,8 @@ struct HierarchyArraySizes {
 HierarchyArraySizes requiredArraySizes(const HierarchyView& view);
 
 // Checks every count, index and link before use: after Status::Ok, any traversal of the view
-// from the roots visits each node exactly once and stays in bounds. O(node_count) time; uses
+// from the roots visits each node exactly once and stays in bounds, errors never grow from
+// parent to child and bounding spheres are nested (what the selection's coherence relies on). O(node_count) time; uses
 // `scratch` (at least validateScratchBound(node_count) bytes) and allocates nothing.
 // The first overload trusts that each array holds the count the view claims; the second checks
 // it against `sizes` first (use it for anything read from a file).
