@@ -429,6 +429,7 @@ bool Reader::read(const uint8_t* data, size_t size, ReadAsset& out) {
     if (readU32(data + 4) != 2) return fail("unsupported GLB container version " + std::to_string(readU32(data + 4)));
     const uint64_t total = readU32(data + 8);
     if (total > size) return fail("GLB length " + std::to_string(total) + " exceeds the file size (truncated)");
+    if (total < 20) return fail("GLB length " + std::to_string(total) + " is smaller than its headers");
     const uint64_t json_len = readU32(data + 12);
     if (readU32(data + 16) != 0x4E4F534Au) return fail("first GLB chunk is not JSON");
     if (json_len > total - 20) return fail("GLB JSON chunk exceeds the file (truncated)");
