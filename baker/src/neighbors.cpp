@@ -168,67 +168,255 @@ float suggestedBaseCell(const float* radii, size_t count) {
   return 2.f * median;
 }
 
-void spatialOrder(std::vector<uint32_t>& out, const float* positions, size_t n) {
-  out.resize(n);
-  if (n == 0) return;
-  float lo[3] = {positions[0], positions[1], positions[2]}, hi[3] = {lo[0], lo[1], lo[2]};
-  for (size_t i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], positions[3 * i + a]), hi[a] = std::max(hi[a], positions[3 * i + a]);
-  const double extent = std::max({double(hi[0]) - lo[0], double(hi[1]) - lo[1], double(hi[2]) - lo[2], 1e-30});
-  auto spread = [](uint64_t v) {  // 21 bits -> every third bit
-    v &= 0x1fffff;
-    v = (v | v << 32) & 0x1f00000000ffffull;
-    v = (v | v << 16) & 0x1f0000ff0000ffull;
-    v = (v | v << 8) & 0x100f00f00f00f00full;
-    v = (v | v << 4) & 0x10c30c30c30c30c3ull;
-    v = (v | v << 2) & 0x1249249249249249ull;
-    return v;
-  };
-  std::vector<uint64_t> key(n);
-  for (size_t i = 0; i < n; ++i) {
-    uint64_t code = 0;
-    for (int a = 0; a < 3; ++a) {
-      const double t = (double(positions[3 * i + a]) - lo[a]) / extent;
-      code |= spread(static_cast<uint64_t>(std::min(t, 1.0) * 2097151.0)) << a;
-    }
-    // Morton code in the high bits would collide with the index; sort pairs instead.
-    key[i] = code;
-  }
-  for (size_t i = 0; i < n; ++i) out[i] = static_cast<uint32_t>(i);
-  std::sort(out.begin(), out.end(), [&](uint32_t x, uint32_t y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
+namespace {
+
+// The static grid of the initial all-pairs search. The dynamic SpatialHash pays for insert /
+// erase with a chain walk per visited cell (random memory, ~70 cells per Bunny query); a cloud
+// that does not change can instead be sorted once: per level (the SpatialHash levels), disks
+// are grouped into columns along x over a (y, z) grid of that level's cell size and sorted by x
+// inside a column. A query then visits each overlapping column once, binary-searches its x
+// window and scans a contiguous run of packed {x, y, z, r} records.
+struct PackedDisk {
+  float x, y, z, r;
+};
+
+struct ColumnLevel {
+  double y0 = 0, z0 = 0;  // lower corner of the level's (y, z) bounding box
+  double column = 1;      // column width in y and z
+  uint32_t ny = 0, nz = 0;
+  float max_radius = 0.f;
+  size_t first_column = 0;  // index of the level's first column in StaticDiskGrid::column_begin_
+};
+
+// floor((v - origin) / width) clamped to [0, count - 1]; monotone in v, so a window
+// [lo, hi] maps onto every column that can hold a coordinate inside it.
+uint32_t columnOf(double v, double origin, double width, uint32_t count) {
+  const double c = std::floor((v - origin) / width);
+  if (!(c > 0.0)) return 0;
+  return c >= double(count - 1) ? count - 1 : static_cast<uint32_t>(c);
 }
 
-void queryAllNeighbors(NeighborLists& out, const SpatialHash& grid, const float* positions, const float* radii,
-                       size_t n, uint32_t threads) {
+// |d| < r + s for a pair that passes disksOverlap, with margin for the double rounding of the
+// test and of the window bounds (a wider window only adds candidates the exact test rejects).
+double windowReach(float r, float max_radius, float coordinate) {
+  return (double(r) + double(max_radius)) * (1.0 + 1e-9) + 1e-12 * std::fabs(double(coordinate));
+}
+
+// The largest float <= v, so that `x >= bound` in float keeps every x >= v.
+float floatAtMost(double v) {
+  float f = static_cast<float>(v);
+  if (double(f) > v) f = std::nextafter(f, -INFINITY);
+  return f;
+}
+float floatAtLeast(double v) {
+  float f = static_cast<float>(v);
+  if (double(f) < v) f = std::nextafter(f, INFINITY);
+  return f;
+}
+
+// std::lower_bound by x, branch-free (the comparison outcome is a coin toss, so a branchy
+// search mispredicts at every step).
+const PackedDisk* firstAtLeast(const PackedDisk* first, const PackedDisk* last, float x) {
+  size_t len = size_t(last - first);
+  if (len == 0) return last;
+  while (len > 1) {
+    const size_t half = len / 2;
+    first = first[half - 1].x < x ? first + half : first;
+    len -= half;
+  }
+  return first->x < x ? first + 1 : first;
+}
+
+int levelForRadius(float r, float base_cell, int max_levels) {
+  int level = 0;
+  float half_cell = 0.5f * base_cell;
+  while (r > half_cell && level < max_levels - 1) {
+    half_cell *= 2.f;
+    ++level;
+  }
+  return level;
+}
+
+class StaticDiskGrid {
+ public:
+  void build(const float* positions, const float* radii, size_t n);
+  // Appends every j != i with disksOverlap(p_i, r_i, p_j, r_j), ascending; returns the count.
+  size_t query(std::vector<uint32_t>& out, uint32_t i, const float* positions, const float* radii) const;
+  // Ids in storage order (level, column, x): a spatially coherent order for the queries.
+  const std::vector<uint32_t>& order() const { return id_; }
+
+ private:
+  static constexpr int kMaxLevels = 32;
+  std::vector<ColumnLevel> levels_;
+  std::vector<uint32_t> column_begin_;  // per column of every level: first record, then the end
+  std::vector<PackedDisk> disk_;
+  std::vector<uint32_t> id_;
+};
+
+void StaticDiskGrid::build(const float* positions, const float* radii, size_t n) {
+  const float base = suggestedBaseCell(radii, n);
+  std::vector<uint8_t> level(n);
+  float lo_y[kMaxLevels], hi_y[kMaxLevels], lo_z[kMaxLevels], hi_z[kMaxLevels], max_r[kMaxLevels];
+  size_t count[kMaxLevels] = {};
+  for (size_t i = 0; i < n; ++i) {
+    const int l = levelForRadius(radii[i], base, kMaxLevels);
+    level[i] = static_cast<uint8_t>(l);
+    const float y = positions[3 * i + 1], z = positions[3 * i + 2];
+    if (count[l]++ == 0) {
+      lo_y[l] = hi_y[l] = y, lo_z[l] = hi_z[l] = z, max_r[l] = radii[i];
+      continue;
+    }
+    lo_y[l] = std::min(lo_y[l], y), hi_y[l] = std::max(hi_y[l], y);
+    lo_z[l] = std::min(lo_z[l], z), hi_z[l] = std::max(hi_z[l], z);
+    max_r[l] = std::max(max_r[l], radii[i]);
+  }
+  // Column grids: the level's cell size, widened until a level has at most about two columns
+  // per disk (a tiny base cell over a huge extent must not allocate an unbounded table).
+  int level_index[kMaxLevels];
+  size_t columns = 0;
+  levels_.clear();
+  for (int l = 0; l < kMaxLevels; ++l) {
+    level_index[l] = -1;
+    if (count[l] == 0) continue;
+    ColumnLevel c;
+    c.y0 = lo_y[l], c.z0 = lo_z[l], c.max_radius = max_r[l];
+    c.column = double(base) * std::ldexp(1.0, l);
+    const double limit = 2.0 * double(count[l]) + 64.0;
+    for (;;) {
+      const double ny = std::floor((double(hi_y[l]) - c.y0) / c.column) + 1.0;
+      const double nz = std::floor((double(hi_z[l]) - c.z0) / c.column) + 1.0;
+      if (ny * nz <= limit) {
+        c.ny = static_cast<uint32_t>(ny), c.nz = static_cast<uint32_t>(nz);
+        break;
+      }
+      c.column *= 2.0;
+    }
+    c.first_column = columns;
+    columns += size_t(c.ny) * c.nz;
+    level_index[l] = static_cast<int>(levels_.size());
+    levels_.push_back(c);
+  }
+  // Counting sort of the ids by (level, column); ids ascend inside a column.
+  auto columnIndex = [&](size_t i) {
+    const ColumnLevel& c = levels_[size_t(level_index[level[i]])];
+    const uint32_t cy = columnOf(positions[3 * i + 1], c.y0, c.column, c.ny);
+    const uint32_t cz = columnOf(positions[3 * i + 2], c.z0, c.column, c.nz);
+    return c.first_column + size_t(cz) * c.ny + cy;
+  };
+  column_begin_.assign(columns + 1, 0);
+  for (size_t i = 0; i < n; ++i) ++column_begin_[columnIndex(i) + 1];
+  for (size_t k = 0; k < columns; ++k) column_begin_[k + 1] += column_begin_[k];
+  id_.resize(n);
+  {
+    std::vector<uint32_t> fill(column_begin_.begin(), column_begin_.end() - 1);
+    for (size_t i = 0; i < n; ++i) id_[fill[columnIndex(i)]++] = static_cast<uint32_t>(i);
+  }
+  std::vector<uint8_t>().swap(level);
+  // Inside a column by x (ties by id), so that a query's x window is one contiguous run.
+  for (size_t k = 0; k < columns; ++k)
+    std::sort(id_.begin() + column_begin_[k], id_.begin() + column_begin_[k + 1], [&](uint32_t a, uint32_t b) {
+      const float xa = positions[3 * size_t(a)], xb = positions[3 * size_t(b)];
+      return xa != xb ? xa < xb : a < b;
+    });
+  disk_.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    const float* p = positions + 3 * size_t(id_[k]);
+    disk_[k] = {p[0], p[1], p[2], radii[id_[k]]};
+  }
+}
+
+size_t StaticDiskGrid::query(std::vector<uint32_t>& out, uint32_t i, const float* positions,
+                             const float* radii) const {
+  const size_t base = out.size();
+  const float* p = positions + 3 * size_t(i);
+  const float r = radii[i];
+  for (const ColumnLevel& c : levels_) {
+    const double reach_y = windowReach(r, c.max_radius, p[1]), reach_z = windowReach(r, c.max_radius, p[2]);
+    const double reach_x = windowReach(r, c.max_radius, p[0]);
+    const float x_lo = floatAtMost(double(p[0]) - reach_x), x_hi = floatAtLeast(double(p[0]) + reach_x);
+    const uint32_t y_lo = columnOf(double(p[1]) - reach_y, c.y0, c.column, c.ny);
+    const uint32_t y_hi = columnOf(double(p[1]) + reach_y, c.y0, c.column, c.ny);
+    const uint32_t z_lo = columnOf(double(p[2]) - reach_z, c.z0, c.column, c.nz);
+    const uint32_t z_hi = columnOf(double(p[2]) + reach_z, c.z0, c.column, c.nz);
+    for (uint32_t cz = z_lo; cz <= z_hi; ++cz) {
+      const size_t row = c.first_column + size_t(cz) * c.ny;
+      for (uint32_t cy = y_lo; cy <= y_hi; ++cy) {
+        const PackedDisk* first = disk_.data() + column_begin_[row + cy];
+        const PackedDisk* last = disk_.data() + column_begin_[row + cy + 1];
+        const PackedDisk* d = firstAtLeast(first, last, x_lo);
+        for (; d != last && d->x <= x_hi; ++d) {
+          const float q[3] = {d->x, d->y, d->z};
+          const uint32_t j = id_[size_t(d - disk_.data())];
+          if (j != i && disksOverlap(p, r, q, d->r)) out.push_back(j);
+        }
+      }
+    }
+  }
+  // Each id sits in one column: no duplicates, only the columns' interleaving to undo.
+  std::sort(out.begin() + base, out.end());
+  return out.size() - base;
+}
+
+// Appends a growing sequence in fixed blocks, so that collecting the lists never holds a
+// reallocation's two copies or an over-reserved array; moved out once the total is known.
+class BlockList {
+ public:
+  void append(const uint32_t* v, size_t count) {
+    while (count > 0) {
+      if (blocks_.empty() || blocks_.back().size() == kBlock) {
+        blocks_.emplace_back();
+        blocks_.back().reserve(kBlock);
+      }
+      std::vector<uint32_t>& b = blocks_.back();
+      const size_t take = std::min(count, kBlock - b.size());
+      b.insert(b.end(), v, v + take);
+      v += take, count -= take, size_ += take;
+    }
+  }
+  size_t size() const { return size_; }
+  // Moves the contents into `out` (exact size), freeing each block once copied.
+  void moveTo(std::vector<uint32_t>& out) {
+    out.clear();
+    out.shrink_to_fit();
+    out.reserve(size_);
+    for (std::vector<uint32_t>& b : blocks_) {
+      out.insert(out.end(), b.begin(), b.end());
+      std::vector<uint32_t>().swap(b);
+    }
+    blocks_.clear();
+    size_ = 0;
+  }
+
+ private:
+  static constexpr size_t kBlock = size_t(1) << 16;
+  std::vector<std::vector<uint32_t>> blocks_;
+  size_t size_ = 0;
+};
+
+}  // namespace
+
+void queryAllNeighbors(NeighborLists& out, const float* positions, const float* radii, size_t n, uint32_t threads) {
   out.begin.assign(n, 0);
   out.count.assign(n, 0);
   out.list.clear();
   if (n == 0) return;
-  // Queries run in Morton order, so consecutive queries touch the same cells and neighbor
-  // records (the search is memory-bound); lists are stored in that order too.
-  std::vector<uint32_t> order;
-  spatialOrder(order, positions, n);
+  StaticDiskGrid grid;
+  grid.build(positions, radii, n);
+  // Queries run in the grid's storage order, so consecutive queries touch the same columns
+  // (the search is memory-bound); lists are stored in that order too.
+  const std::vector<uint32_t>& order = grid.order();
   const uint32_t workers =
       std::max<uint32_t>(1, std::min<uint32_t>(resolveThreadCount(threads), uint32_t((n + 4095) / 4096)));
   if (workers == 1) {
-    // Reserve from the mean degree of a sample of queries, so the list grows (and is copied)
-    // at most rarely.
-    {
-      std::vector<uint32_t> tmp;
-      const size_t step = std::max<size_t>(1, n / 512);
-      size_t sampled = 0, found = 0;
-      for (size_t k = 0; k < n; k += step, ++sampled) {
-        tmp.clear();
-        const uint32_t i = order[k];
-        found += grid.query(tmp, positions + 3 * size_t(i), radii[i], i, positions, radii);
-      }
-      out.list.reserve(size_t(double(n) * (1.15 * double(found) / double(sampled) + 2.0)));
-    }
+    BlockList lists;
+    std::vector<uint32_t> tmp;
     for (const uint32_t i : order) {
-      out.begin[i] = out.list.size();
-      out.count[i] = static_cast<uint32_t>(grid.query(out.list, positions + 3 * size_t(i), radii[i], i, positions, radii));
+      tmp.clear();
+      out.begin[i] = lists.size();
+      out.count[i] = static_cast<uint32_t>(grid.query(tmp, i, positions, radii));
+      lists.append(tmp.data(), tmp.size());
     }
-    if (out.list.capacity() > out.list.size() + out.list.size() / 4) out.list.shrink_to_fit();
+    lists.moveTo(out.list);
     return;
   }
   // Several workers: a counting pass, then each worker fills its contiguous range of the order
@@ -246,7 +434,7 @@ void queryAllNeighbors(NeighborLists& out, const SpatialHash& grid, const float*
     for (size_t k = b; k < e; ++k) {
       const uint32_t i = order[k];
       tmp.clear();
-      out.count[i] = static_cast<uint32_t>(grid.query(tmp, positions + 3 * size_t(i), radii[i], i, positions, radii));
+      out.count[i] = static_cast<uint32_t>(grid.query(tmp, i, positions, radii));
     }
   });
   uint64_t total = 0;
@@ -259,18 +447,14 @@ void queryAllNeighbors(NeighborLists& out, const SpatialHash& grid, const float*
     for (size_t k = b; k < e; ++k) {
       const uint32_t i = order[k];
       tmp.clear();
-      grid.query(tmp, positions + 3 * size_t(i), radii[i], i, positions, radii);
+      grid.query(tmp, i, positions, radii);
       std::copy(tmp.begin(), tmp.end(), out.list.begin() + out.begin[i]);
     }
   });
 }
 
 void buildNeighborLists(NeighborLists& out, const SurfelCloud& cloud, uint32_t threads) {
-  const size_t n = cloud.size();
-  SpatialHash grid;
-  grid.init(static_cast<uint32_t>(n), suggestedBaseCell(cloud.radii.data(), n), n);
-  for (uint32_t i = 0; i < n; ++i) grid.insert(i, cloud.positions.data(), cloud.radii.data());
-  queryAllNeighbors(out, grid, cloud.positions.data(), cloud.radii.data(), n, threads);
+  queryAllNeighbors(out, cloud.positions.data(), cloud.radii.data(), cloud.size(), threads);
 }
 
 void buildNeighborListsBruteForce(NeighborLists& out, const SurfelCloud& cloud) {

@@ -442,15 +442,16 @@ void Simplifier::run() {
   st_.color_normalizer = color_norm_;
 
   // Section 3: exact initial neighbor lists (parallel, deterministic).
-  grid_.init(static_cast<uint32_t>(cap), suggestedBaseCell(in_.radii.data(), n0_), n0_);
-  for (uint32_t i = 0; i < n0_; ++i) grid_.insert(i, out_.surfels.positions.data(), out_.surfels.radii.data());
   {
     NeighborLists nl;
-    queryAllNeighbors(nl, grid_, out_.surfels.positions.data(), out_.surfels.radii.data(), n0_, cfg_.threads);
+    queryAllNeighbors(nl, out_.surfels.positions.data(), out_.surfels.radii.data(), n0_, cfg_.threads);
     initial_begin_ = std::move(nl.begin);
     initial_count_ = std::move(nl.count);
     lists_ = std::move(nl.list);
   }
+  // The dynamic grid of the collapse loop, built after the search's own static grid is gone.
+  grid_.init(static_cast<uint32_t>(cap), suggestedBaseCell(in_.radii.data(), n0_), n0_);
+  for (uint32_t i = 0; i < n0_; ++i) grid_.insert(i, out_.surfels.positions.data(), out_.surfels.radii.data());
   initial_edges_ = lists_.size();
   st_.seconds_neighbors = secondsSince(t0);
   st_.cpu_seconds_neighbors = cpuNow() - c0;

@@ -67,9 +67,6 @@ struct NeighborLists {
   const uint32_t* of(size_t i) const { return list.data() + begin[i]; }
 };
 
-// Ids [0, n) sorted by the Morton code of their positions (ties by id).
-void spatialOrder(std::vector<uint32_t>& out, const float* positions, size_t n);
-
 // Suggested finest cell size for a set of radii: twice the median radius (so that most disks
 // of a mesh-sampled or scanned input sit on level 0 and a query visits 8-27 cells).
 float suggestedBaseCell(const float* radii, size_t count);
@@ -78,10 +75,11 @@ float suggestedBaseCell(const float* radii, size_t count);
 // Output is identical for any thread count.
 void buildNeighborLists(NeighborLists& out, const SurfelCloud& cloud, uint32_t threads);
 
-// The neighbor lists of ids [0, count) against everything inserted in `grid` (which must hold
-// exactly those ids at those positions), with `threads` workers; identical for any count.
-void queryAllNeighbors(NeighborLists& out, const SpatialHash& grid, const float* positions, const float* radii,
-                       size_t count, uint32_t threads);
+// The neighbor lists of the disks [0, count) among themselves, with `threads` workers; identical
+// for any count. Uses a static column grid (sorted once) instead of a SpatialHash: the cloud does
+// not change during the search, and contiguous runs are several times faster than hash chains.
+void queryAllNeighbors(NeighborLists& out, const float* positions, const float* radii, size_t count,
+                       uint32_t threads);
 
 // O(n^2) reference: the same relation by brute force (tests only).
 void buildNeighborListsBruteForce(NeighborLists& out, const SurfelCloud& cloud);
