@@ -240,10 +240,21 @@ int levelForRadius(float r, float base_cell, int max_levels) {
 class StaticDiskGrid {
  public:
   void build(const float* positions, const float* radii, size_t n);
-  // Appends every j != i with disksOverlap(p_i, r_i, p_j, r_j), ascending; returns the count.
-  size_t query(std::vector<uint32_t>& out, uint32_t i, const float* positions, const float* radii) const;
-  // Ids in storage order (level, column, x): a spatially coherent order for the queries.
-  const std::vector<uint32_t>& order() const { return id_; }
+  size_t size() const { return id_.size(); }
+  // The id stored at index k (storage order: level, column, x; spatially coherent).
+  uint32_t idAt(size_t k) const { return id_[k]; }
+  // Appends the id of every disk overlapping the one stored at k (itself excluded), ascending;
+  // returns the count.
+  size_t query(std::vector<uint32_t>& out, size_t k) const;
+  // Calls emit(m) for every stored index m >= after, m != k, whose disk overlaps disk k (any
+  // order). With after = k + 1 every overlapping pair is found exactly once.
+  template <class Emit>
+  void scan(size_t k, size_t after, Emit&& emit) const;
+  // Keeps only the id mapping (the search is done).
+  void releaseDisks() {
+    std::vector<PackedDisk>().swap(disk_);
+    std::vector<uint32_t>().swap(column_begin_);
+  }
 
  private:
   static constexpr int kMaxLevels = 32;
@@ -325,11 +336,11 @@ void StaticDiskGrid::build(const float* positions, const float* radii, size_t n)
   }
 }
 
-size_t StaticDiskGrid::query(std::vector<uint32_t>& out, uint32_t i, const float* positions,
-                             const float* radii) const {
-  const size_t base = out.size();
-  const float* p = positions + 3 * size_t(i);
-  const float r = radii[i];
+template <class Emit>
+void StaticDiskGrid::scan(size_t k, size_t after, Emit&& emit) const {
+  const PackedDisk& me = disk_[k];
+  const float p[3] = {me.x, me.y, me.z};
+  const float r = me.r;
   for (const ColumnLevel& c : levels_) {
     const double reach_y = windowReach(r, c.max_radius, p[1]), reach_z = windowReach(r, c.max_radius, p[2]);
     const double reach_x = windowReach(r, c.max_radius, p[0]);
@@ -341,17 +352,23 @@ size_t StaticDiskGrid::query(std::vector<uint32_t>& out, uint32_t i, const float
     for (uint32_t cz = z_lo; cz <= z_hi; ++cz) {
       const size_t row = c.first_column + size_t(cz) * c.ny;
       for (uint32_t cy = y_lo; cy <= y_hi; ++cy) {
-        const PackedDisk* first = disk_.data() + column_begin_[row + cy];
-        const PackedDisk* last = disk_.data() + column_begin_[row + cy + 1];
-        const PackedDisk* d = firstAtLeast(first, last, x_lo);
-        for (; d != last && d->x <= x_hi; ++d) {
+        const size_t end = column_begin_[row + cy + 1];
+        if (end <= after) continue;  // the whole column precedes `after`
+        const PackedDisk* first = disk_.data() + std::max<size_t>(column_begin_[row + cy], after);
+        const PackedDisk* last = disk_.data() + end;
+        for (const PackedDisk* d = firstAtLeast(first, last, x_lo); d != last && d->x <= x_hi; ++d) {
           const float q[3] = {d->x, d->y, d->z};
-          const uint32_t j = id_[size_t(d - disk_.data())];
-          if (j != i && disksOverlap(p, r, q, d->r)) out.push_back(j);
+          const size_t m = size_t(d - disk_.data());
+          if (m != k && disksOverlap(p, r, q, d->r)) emit(m);
         }
       }
     }
   }
+}
+
+size_t StaticDiskGrid::query(std::vector<uint32_t>& out, size_t k) const {
+  const size_t base = out.size();
+  scan(k, 0, [&](size_t m) { out.push_back(id_[m]); });
   // Each id sits in one column: no duplicates, only the columns' interleaving to undo.
   std::sort(out.begin() + base, out.end());
   return out.size() - base;
@@ -374,6 +391,7 @@ class BlockList {
     }
   }
   size_t size() const { return size_; }
+  uint32_t operator[](size_t e) const { return blocks_[e / kBlock][e % kBlock]; }
   // Moves the contents into `out` (exact size), freeing each block once copied.
   void moveTo(std::vector<uint32_t>& out) {
     out.clear();
@@ -393,6 +411,45 @@ class BlockList {
   size_t size_ = 0;
 };
 
+// One thread: every overlapping pair is tested once (from its earlier disk in storage order)
+// and written into both lists, which halves the search. The pairs are kept as half lists of
+// storage indices until the degrees are known, then scattered and each list sorted by id.
+void collectPairsOnce(NeighborLists& out, StaticDiskGrid& grid) {
+  const size_t n = grid.size();
+  BlockList half;                          // partners (storage indices) of every k, k ascending
+  std::vector<uint32_t> half_count(n, 0);  // per storage index
+  {
+    std::vector<uint32_t> tmp;
+    for (size_t k = 0; k < n; ++k) {
+      tmp.clear();
+      grid.scan(k, k + 1, [&](size_t m) { tmp.push_back(static_cast<uint32_t>(m)); });
+      half_count[k] = static_cast<uint32_t>(tmp.size());
+      half.append(tmp.data(), tmp.size());
+    }
+    grid.releaseDisks();
+  }
+  // Degrees in storage order (out.count is indexed by id; the half lists by storage index).
+  std::vector<uint32_t> degree(half_count);
+  for (size_t e = 0; e < half.size(); ++e) ++degree[half[e]];
+  uint64_t total = 0;
+  for (size_t k = 0; k < n; ++k) {
+    out.begin[grid.idAt(k)] = total;
+    total += degree[k];
+  }
+  std::vector<uint32_t>().swap(degree);
+  out.list.resize(total);
+  for (size_t k = 0, e = 0; k < n; ++k) {
+    const uint32_t i = grid.idAt(k);
+    for (const size_t end = e + half_count[k]; e < end; ++e) {
+      const uint32_t j = grid.idAt(half[e]);
+      out.list[out.begin[i] + out.count[i]++] = j;
+      out.list[out.begin[j] + out.count[j]++] = i;
+    }
+  }
+  for (size_t i = 0; i < n; ++i)
+    std::sort(out.list.begin() + out.begin[i], out.list.begin() + out.begin[i] + out.count[i]);
+}
+
 }  // namespace
 
 void queryAllNeighbors(NeighborLists& out, const float* positions, const float* radii, size_t n, uint32_t threads) {
@@ -404,19 +461,10 @@ void queryAllNeighbors(NeighborLists& out, const float* positions, const float* 
   grid.build(positions, radii, n);
   // Queries run in the grid's storage order, so consecutive queries touch the same columns
   // (the search is memory-bound); lists are stored in that order too.
-  const std::vector<uint32_t>& order = grid.order();
   const uint32_t workers =
       std::max<uint32_t>(1, std::min<uint32_t>(resolveThreadCount(threads), uint32_t((n + 4095) / 4096)));
   if (workers == 1) {
-    BlockList lists;
-    std::vector<uint32_t> tmp;
-    for (const uint32_t i : order) {
-      tmp.clear();
-      out.begin[i] = lists.size();
-      out.count[i] = static_cast<uint32_t>(grid.query(tmp, i, positions, radii));
-      lists.append(tmp.data(), tmp.size());
-    }
-    lists.moveTo(out.list);
+    collectPairsOnce(out, grid);
     return;
   }
   // Several workers: a counting pass, then each worker fills its contiguous range of the order
@@ -432,23 +480,21 @@ void queryAllNeighbors(NeighborLists& out, const float* positions, const float* 
   };
   parallel([&](size_t b, size_t e, std::vector<uint32_t>& tmp) {
     for (size_t k = b; k < e; ++k) {
-      const uint32_t i = order[k];
       tmp.clear();
-      out.count[i] = static_cast<uint32_t>(grid.query(tmp, i, positions, radii));
+      out.count[grid.idAt(k)] = static_cast<uint32_t>(grid.query(tmp, k));
     }
   });
   uint64_t total = 0;
-  for (const uint32_t i : order) {
-    out.begin[i] = total;
-    total += out.count[i];
+  for (size_t k = 0; k < n; ++k) {
+    out.begin[grid.idAt(k)] = total;
+    total += out.count[grid.idAt(k)];
   }
   out.list.resize(total);
   parallel([&](size_t b, size_t e, std::vector<uint32_t>& tmp) {
     for (size_t k = b; k < e; ++k) {
-      const uint32_t i = order[k];
       tmp.clear();
-      grid.query(tmp, i, positions, radii);
-      std::copy(tmp.begin(), tmp.end(), out.list.begin() + out.begin[i]);
+      grid.query(tmp, k);
+      std::copy(tmp.begin(), tmp.end(), out.list.begin() + out.begin[grid.idAt(k)]);
     }
   });
 }
