@@ -42,7 +42,6 @@ void SpatialHash::init(uint32_t capacity_ids, float base_cell, size_t bucket_cou
   bucket_mask_ = static_cast<uint32_t>(buckets - 1);
   head_.assign(buckets, kNone);
   next_.assign(capacity_ids, kNone);
-  prev_.assign(capacity_ids, kNone);
   level_.assign(capacity_ids, kNotInserted);
   inserted_ = 0;
   for (int l = 0; l < kMaxLevels; ++l) {
@@ -71,8 +70,16 @@ uint64_t SpatialHash::cellKey(int level, int64_t ix, int64_t iy, int64_t iz) con
 
 uint32_t SpatialHash::bucketOf(uint64_t key) const { return static_cast<uint32_t>(key) & bucket_mask_; }
 
+// floor(v) as an integer, inline: std::floor is a library call without SSE4.1 code
+// generation, and a query takes six per level. Equal to the cast of std::floor(v) wherever
+// that cast is defined (|v| < 2^63).
+static inline int64_t floorToInt(double v) {
+  const int64_t t = static_cast<int64_t>(v);
+  return t - (v < static_cast<double>(t) ? 1 : 0);
+}
+
 static inline int64_t cellCoord(float x, float cell) {
-  return static_cast<int64_t>(std::floor(static_cast<double>(x) / static_cast<double>(cell)));
+  return floorToInt(static_cast<double>(x) / static_cast<double>(cell));
 }
 
 uint32_t SpatialHash::bucketOfId(uint32_t id, int level, const float* positions) const {
@@ -85,7 +92,6 @@ void SpatialHash::insert(uint32_t id, const float* positions, const float* radii
   if (id >= level_.size()) {
     const size_t grown = std::max<size_t>(size_t(id) + 1, level_.size() + level_.size() / 2);
     next_.resize(grown, kNone);
-    prev_.resize(grown, kNone);
     level_.resize(grown, kNotInserted);
   }
   assert(level_[id] == kNotInserted);
@@ -93,9 +99,7 @@ void SpatialHash::insert(uint32_t id, const float* positions, const float* radii
   const int level = levelFor(r);
   const uint32_t b = bucketOfId(id, level, positions);
   level_[id] = static_cast<uint8_t>(level);
-  prev_[id] = kNone;
   next_[id] = head_[b];
-  if (head_[b] != kNone) prev_[head_[b]] = id;
   head_[b] = id;
   ++level_count_[level];
   ++inserted_;
@@ -104,11 +108,11 @@ void SpatialHash::insert(uint32_t id, const float* positions, const float* radii
 
 void SpatialHash::erase(uint32_t id, const float* positions) {
   assert(id < level_.size() && level_[id] != kNotInserted);
-  if (prev_[id] != kNone)
-    next_[prev_[id]] = next_[id];
-  else
-    head_[bucketOfId(id, level_[id], positions)] = next_[id];
-  if (next_[id] != kNone) prev_[next_[id]] = prev_[id];
+  // Singly linked: find the link that points at id. Chains hold about one id (the table has
+  // at least 1.5 buckets per id), so the walk is cheaper than a per-id back link's memory.
+  uint32_t* link = &head_[bucketOfId(id, level_[id], positions)];
+  while (*link != id) link = &next_[*link];
+  *link = next_[id];
   --level_count_[level_[id]];
   --inserted_;
   level_[id] = kNotInserted;
@@ -153,7 +157,7 @@ size_t SpatialHash::query(std::vector<uint32_t>& out, const float p[3], float r,
 }
 
 size_t SpatialHash::memoryBytes() const {
-  return head_.capacity() * 4 + next_.capacity() * 4 + prev_.capacity() * 4 + level_.capacity();
+  return head_.capacity() * 4 + next_.capacity() * 4 + level_.capacity();
 }
 
 float suggestedBaseCell(const float* radii, size_t count) {
@@ -191,8 +195,8 @@ struct ColumnLevel {
 // floor((v - origin) / width) clamped to [0, count - 1]; monotone in v, so a window
 // [lo, hi] maps onto every column that can hold a coordinate inside it.
 uint32_t columnOf(double v, double origin, double width, uint32_t count) {
-  const double c = std::floor((v - origin) / width);
-  if (!(c > 0.0)) return 0;
+  const double c = (v - origin) / width;  // floor below, once the range is known to fit
+  if (!(c >= 1.0)) return 0;
   return c >= double(count - 1) ? count - 1 : static_cast<uint32_t>(c);
 }
 

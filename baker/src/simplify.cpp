@@ -22,6 +22,8 @@
 #include <chrono>
 #include <ctime>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <thread>
 #include <vector>
 
@@ -55,6 +57,18 @@ struct HeapEntry {
 // Cheapest first, ties by lower node index.
 inline bool heapBefore(const HeapEntry& a, const HeapEntry& b) {
   return a.key != b.key ? a.key < b.key : a.node < b.node;
+}
+
+// std::nextafter(v, +inf), inline (the library call showed in the collapse profile); the
+// same bits for every input.
+inline float nextUp(float v) {
+  if (std::isnan(v) || v == INFINITY) return v;
+  if (v == 0.f) return std::numeric_limits<float>::denorm_min();
+  uint32_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  bits = v > 0.f ? bits + 1 : bits - 1;
+  std::memcpy(&v, &bits, sizeof bits);
+  return v;
 }
 
 template <class T>
@@ -316,7 +330,7 @@ void Simplifier::collapse(uint32_t i) {
   for (uint32_t m : members_) {
     const float d = diskToDiskDistanceBound(sc.positions.data() + 3 * size_t(m), sc.normals.data() + 3 * size_t(m),
                                             sc.radii[m], p, nrm, r);
-    err = std::max(err, std::nextafter(out_.error[m] + d, INFINITY));
+    err = std::max(err, nextUp(out_.error[m] + d));
   }
   out_.parent.push_back(kNoParent);
   out_.error.push_back(err);

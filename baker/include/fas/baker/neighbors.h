@@ -50,7 +50,6 @@ class SpatialHash {
   uint32_t bucket_mask_ = 0;
   std::vector<uint32_t> head_;     // per bucket: first id or kNone
   std::vector<uint32_t> next_;     // per id: next id in the bucket chain
-  std::vector<uint32_t> prev_;     // per id: previous id (kNone: it is the head)
   std::vector<uint8_t> level_;     // per id; kNotInserted when absent
   size_t inserted_ = 0;
   uint32_t level_count_[kMaxLevels] = {};
