@@ -7,6 +7,9 @@
 // test the exact relation. Hash collisions only add candidates that the exact test rejects, and
 // duplicates (two visited cells sharing a bucket) are removed by sort + unique, so the result
 // equals brute force.
+//
+// The initial lists of a whole cloud use a static column grid instead (StaticDiskGrid below):
+// the same levels and the same exact test, but sorted once into contiguous runs.
 
 #include "fas/baker/neighbors.h"
 
@@ -174,9 +177,9 @@ float suggestedBaseCell(const float* radii, size_t count) {
 
 namespace {
 
-// The static grid of the initial all-pairs search. The dynamic SpatialHash pays for insert /
-// erase with a chain walk per visited cell (random memory, ~70 cells per Bunny query); a cloud
-// that does not change can instead be sorted once: per level (the SpatialHash levels), disks
+// The static grid of the initial all-pairs search. The dynamic SpatialHash (O(1) insert /
+// erase) walks a hash chain per visited cell (random memory, ~70 cells per Bunny query); a
+// cloud that does not change can instead be sorted once: per level (the SpatialHash levels), disks
 // are grouped into columns along x over a (y, z) grid of that level's cell size and sorted by x
 // inside a column. A query then visits each overlapping column once, binary-searches its x
 // window and scans a contiguous run of packed {x, y, z, r} records.
@@ -378,8 +381,8 @@ size_t StaticDiskGrid::query(std::vector<uint32_t>& out, size_t k) const {
   return out.size() - base;
 }
 
-// Appends a growing sequence in fixed blocks, so that collecting the lists never holds a
-// reallocation's two copies or an over-reserved array; moved out once the total is known.
+// Appends a growing sequence in fixed blocks, so that collecting the pairs never holds a
+// reallocation's two copies or an over-reserved array.
 class BlockList {
  public:
   void append(const uint32_t* v, size_t count) {
@@ -396,18 +399,6 @@ class BlockList {
   }
   size_t size() const { return size_; }
   uint32_t operator[](size_t e) const { return blocks_[e / kBlock][e % kBlock]; }
-  // Moves the contents into `out` (exact size), freeing each block once copied.
-  void moveTo(std::vector<uint32_t>& out) {
-    out.clear();
-    out.shrink_to_fit();
-    out.reserve(size_);
-    for (std::vector<uint32_t>& b : blocks_) {
-      out.insert(out.end(), b.begin(), b.end());
-      std::vector<uint32_t>().swap(b);
-    }
-    blocks_.clear();
-    size_ = 0;
-  }
 
  private:
   static constexpr size_t kBlock = size_t(1) << 16;
