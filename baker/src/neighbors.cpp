@@ -175,6 +175,36 @@ float suggestedBaseCell(const float* radii, size_t count) {
   return 2.f * median;
 }
 
+void spatialOrder(std::vector<uint32_t>& out, const float* positions, size_t n) {
+  out.resize(n);
+  if (n == 0) return;
+  float lo[3] = {positions[0], positions[1], positions[2]}, hi[3] = {lo[0], lo[1], lo[2]};
+  for (size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], positions[3 * i + a]), hi[a] = std::max(hi[a], positions[3 * i + a]);
+  const double extent = std::max({double(hi[0]) - lo[0], double(hi[1]) - lo[1], double(hi[2]) - lo[2], 1e-30});
+  auto spread = [](uint64_t v) {  // 21 bits -> every third bit
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffull;
+    v = (v | v << 16) & 0x1f0000ff0000ffull;
+    v = (v | v << 8) & 0x100f00f00f00f00full;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+    v = (v | v << 2) & 0x1249249249249249ull;
+    return v;
+  };
+  std::vector<uint64_t> key(n);
+  for (size_t i = 0; i < n; ++i) {
+    uint64_t code = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double t = (double(positions[3 * i + a]) - lo[a]) / extent;
+      code |= spread(static_cast<uint64_t>(std::min(t, 1.0) * 2097151.0)) << a;
+    }
+    // Morton code in the high bits would collide with the index; sort pairs instead.
+    key[i] = code;
+  }
+  for (size_t i = 0; i < n; ++i) out[i] = static_cast<uint32_t>(i);
+  std::sort(out.begin(), out.end(), [&](uint32_t x, uint32_t y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
+}
+
 namespace {
 
 // The static grid of the initial all-pairs search. The dynamic SpatialHash (O(1) insert /
@@ -406,10 +436,23 @@ class BlockList {
   size_t size_ = 0;
 };
 
+// Sets out.begin from out.count with the lists in Morton order of their owners; returns the
+// total length.
+uint64_t layOutInSpatialOrder(NeighborLists& out, const float* positions) {
+  std::vector<uint32_t> order;
+  spatialOrder(order, positions, out.count.size());
+  uint64_t total = 0;
+  for (const uint32_t i : order) {
+    out.begin[i] = total;
+    total += out.count[i];
+  }
+  return total;
+}
+
 // One thread: every overlapping pair is tested once (from its earlier disk in storage order)
 // and written into both lists, which halves the search. The pairs are kept as half lists of
 // storage indices until the degrees are known, then scattered and each list sorted by id.
-void collectPairsOnce(NeighborLists& out, StaticDiskGrid& grid) {
+void collectPairsOnce(NeighborLists& out, StaticDiskGrid& grid, const float* positions) {
   const size_t n = grid.size();
   BlockList half;                          // partners (storage indices) of every k, k ascending
   std::vector<uint32_t> half_count(n, 0);  // per storage index
@@ -426,12 +469,12 @@ void collectPairsOnce(NeighborLists& out, StaticDiskGrid& grid) {
   // Degrees in storage order (out.count is indexed by id; the half lists by storage index).
   std::vector<uint32_t> degree(half_count);
   for (size_t e = 0; e < half.size(); ++e) ++degree[half[e]];
-  uint64_t total = 0;
-  for (size_t k = 0; k < n; ++k) {
-    out.begin[grid.idAt(k)] = total;
-    total += degree[k];
-  }
+  // The lists are laid out in Morton order of their owners: the collapse loop reads the lists
+  // of spatial neighbors together, and the grid's (level, column) order would spread them.
+  for (size_t k = 0; k < n; ++k) out.count[grid.idAt(k)] = degree[k];
   std::vector<uint32_t>().swap(degree);
+  const uint64_t total = layOutInSpatialOrder(out, positions);
+  std::fill(out.count.begin(), out.count.end(), 0u);  // the fill below counts again
   out.list.resize(total);
   for (size_t k = 0, e = 0; k < n; ++k) {
     const uint32_t i = grid.idAt(k);
@@ -455,11 +498,11 @@ void queryAllNeighbors(NeighborLists& out, const float* positions, const float* 
   StaticDiskGrid grid;
   grid.build(positions, radii, n);
   // Queries run in the grid's storage order, so consecutive queries touch the same columns
-  // (the search is memory-bound); lists are stored in that order too.
+  // (the search is memory-bound).
   const uint32_t workers =
       std::max<uint32_t>(1, std::min<uint32_t>(resolveThreadCount(threads), uint32_t((n + 4095) / 4096)));
   if (workers == 1) {
-    collectPairsOnce(out, grid);
+    collectPairsOnce(out, grid, positions);
     return;
   }
   // Several workers: a counting pass, then each worker fills its contiguous range of the order
@@ -479,12 +522,7 @@ void queryAllNeighbors(NeighborLists& out, const float* positions, const float* 
       out.count[grid.idAt(k)] = static_cast<uint32_t>(grid.query(tmp, k));
     }
   });
-  uint64_t total = 0;
-  for (size_t k = 0; k < n; ++k) {
-    out.begin[grid.idAt(k)] = total;
-    total += out.count[grid.idAt(k)];
-  }
-  out.list.resize(total);
+  out.list.resize(layOutInSpatialOrder(out, positions));
   parallel([&](size_t b, size_t e, std::vector<uint32_t>& tmp) {
     for (size_t k = b; k < e; ++k) {
       tmp.clear();

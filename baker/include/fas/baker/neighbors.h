@@ -66,6 +66,9 @@ struct NeighborLists {
   const uint32_t* of(size_t i) const { return list.data() + begin[i]; }
 };
 
+// Ids [0, n) sorted by the Morton code of their positions (ties by id).
+void spatialOrder(std::vector<uint32_t>& out, const float* positions, size_t n);
+
 // Suggested finest cell size for a set of radii: twice the median radius (so that most disks
 // of a mesh-sampled or scanned input sit on level 0 and a query visits 8-27 cells).
 float suggestedBaseCell(const float* radii, size_t count);
