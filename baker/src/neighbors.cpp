@@ -208,7 +208,7 @@ void spatialOrder(std::vector<uint32_t>& out, const float* positions, size_t n) 
 namespace {
 
 // The static grid of the initial all-pairs search. The dynamic SpatialHash (O(1) insert /
-// erase) walks a hash chain per visited cell (random memory, ~70 cells per Bunny query); a
+// erase) walks a hash chain per visited cell (random memory, up to 27 cells per level); a
 // cloud that does not change can instead be sorted once: per level (the SpatialHash levels), disks
 // are grouped into columns along x over a (y, z) grid of that level's cell size and sorted by x
 // inside a column. A query then visits each overlapping column once, binary-searches its x
