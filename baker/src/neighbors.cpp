@@ -329,12 +329,13 @@ void StaticDiskGrid::build(const float* positions, const float* radii, size_t n)
     ColumnLevel c;
     c.y0 = lo_y[l], c.z0 = lo_z[l], c.max_radius = max_r[l];
     c.column = double(base) * std::ldexp(1.0, l);
-    const double limit = 2.0 * double(count[l]) + 64.0;
+    const double limit = std::min(2.0 * double(count[l]) + 64.0, 2147483648.0);  // fits uint32
     for (;;) {
       const double ny = std::floor((double(hi_y[l]) - c.y0) / c.column) + 1.0;
       const double nz = std::floor((double(hi_z[l]) - c.z0) / c.column) + 1.0;
-      if (ny * nz <= limit) {
-        c.ny = static_cast<uint32_t>(ny), c.nz = static_cast<uint32_t>(nz);
+      // Written so that a non-finite extent ends the loop too (one column: still exact).
+      if (!(ny * nz > limit)) {
+        c.ny = ny >= 1.0 ? static_cast<uint32_t>(ny) : 1u, c.nz = nz >= 1.0 ? static_cast<uint32_t>(nz) : 1u;
         break;
       }
       c.column *= 2.0;
