@@ -7,6 +7,9 @@
 // test the exact relation. Hash collisions only add candidates that the exact test rejects, and
 // duplicates (two visited cells sharing a bucket) are removed by sort + unique, so the result
 // equals brute force.
+//
+// The initial lists of a whole cloud use a static column grid instead (StaticDiskGrid below):
+// the same levels and the same exact test, but sorted once into contiguous runs.
 
 #include "fas/baker/neighbors.h"
 
@@ -42,7 +45,6 @@ void SpatialHash::init(uint32_t capacity_ids, float base_cell, size_t bucket_cou
   bucket_mask_ = static_cast<uint32_t>(buckets - 1);
   head_.assign(buckets, kNone);
   next_.assign(capacity_ids, kNone);
-  prev_.assign(capacity_ids, kNone);
   level_.assign(capacity_ids, kNotInserted);
   inserted_ = 0;
   for (int l = 0; l < kMaxLevels; ++l) {
@@ -71,8 +73,16 @@ uint64_t SpatialHash::cellKey(int level, int64_t ix, int64_t iy, int64_t iz) con
 
 uint32_t SpatialHash::bucketOf(uint64_t key) const { return static_cast<uint32_t>(key) & bucket_mask_; }
 
+// floor(v) as an integer, inline: std::floor is a library call without SSE4.1 code
+// generation, and a query takes six per level. Equal to the cast of std::floor(v) wherever
+// that cast is defined (|v| < 2^63).
+static inline int64_t floorToInt(double v) {
+  const int64_t t = static_cast<int64_t>(v);
+  return t - (v < static_cast<double>(t) ? 1 : 0);
+}
+
 static inline int64_t cellCoord(float x, float cell) {
-  return static_cast<int64_t>(std::floor(static_cast<double>(x) / static_cast<double>(cell)));
+  return floorToInt(static_cast<double>(x) / static_cast<double>(cell));
 }
 
 uint32_t SpatialHash::bucketOfId(uint32_t id, int level, const float* positions) const {
@@ -85,7 +95,6 @@ void SpatialHash::insert(uint32_t id, const float* positions, const float* radii
   if (id >= level_.size()) {
     const size_t grown = std::max<size_t>(size_t(id) + 1, level_.size() + level_.size() / 2);
     next_.resize(grown, kNone);
-    prev_.resize(grown, kNone);
     level_.resize(grown, kNotInserted);
   }
   assert(level_[id] == kNotInserted);
@@ -93,9 +102,7 @@ void SpatialHash::insert(uint32_t id, const float* positions, const float* radii
   const int level = levelFor(r);
   const uint32_t b = bucketOfId(id, level, positions);
   level_[id] = static_cast<uint8_t>(level);
-  prev_[id] = kNone;
   next_[id] = head_[b];
-  if (head_[b] != kNone) prev_[head_[b]] = id;
   head_[b] = id;
   ++level_count_[level];
   ++inserted_;
@@ -104,11 +111,11 @@ void SpatialHash::insert(uint32_t id, const float* positions, const float* radii
 
 void SpatialHash::erase(uint32_t id, const float* positions) {
   assert(id < level_.size() && level_[id] != kNotInserted);
-  if (prev_[id] != kNone)
-    next_[prev_[id]] = next_[id];
-  else
-    head_[bucketOfId(id, level_[id], positions)] = next_[id];
-  if (next_[id] != kNone) prev_[next_[id]] = prev_[id];
+  // Singly linked: find the link that points at id. Chains hold about one id (the table has
+  // at least 1.5 buckets per id), so the walk is cheaper than a per-id back link's memory.
+  uint32_t* link = &head_[bucketOfId(id, level_[id], positions)];
+  while (*link != id) link = &next_[*link];
+  *link = next_[id];
   --level_count_[level_[id]];
   --inserted_;
   level_[id] = kNotInserted;
@@ -153,7 +160,7 @@ size_t SpatialHash::query(std::vector<uint32_t>& out, const float p[3], float r,
 }
 
 size_t SpatialHash::memoryBytes() const {
-  return head_.capacity() * 4 + next_.capacity() * 4 + prev_.capacity() * 4 + level_.capacity();
+  return head_.capacity() * 4 + next_.capacity() * 4 + level_.capacity();
 }
 
 float suggestedBaseCell(const float* radii, size_t count) {
@@ -198,37 +205,305 @@ void spatialOrder(std::vector<uint32_t>& out, const float* positions, size_t n) 
   std::sort(out.begin(), out.end(), [&](uint32_t x, uint32_t y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
 }
 
-void queryAllNeighbors(NeighborLists& out, const SpatialHash& grid, const float* positions, const float* radii,
-                       size_t n, uint32_t threads) {
+namespace {
+
+// The static grid of the initial all-pairs search. The dynamic SpatialHash (O(1) insert /
+// erase) walks a hash chain per visited cell (random memory, up to 27 cells per level); a
+// cloud that does not change can instead be sorted once: per level (the SpatialHash levels), disks
+// are grouped into columns along x over a (y, z) grid of that level's cell size and sorted by x
+// inside a column. A query then visits each overlapping column once, binary-searches its x
+// window and scans a contiguous run of packed {x, y, z, r} records.
+struct PackedDisk {
+  float x, y, z, r;
+};
+
+struct ColumnLevel {
+  double y0 = 0, z0 = 0;  // lower corner of the level's (y, z) bounding box
+  double column = 1;      // column width in y and z
+  uint32_t ny = 0, nz = 0;
+  float max_radius = 0.f;
+  size_t first_column = 0;  // index of the level's first column in StaticDiskGrid::column_begin_
+};
+
+// floor((v - origin) / width) clamped to [0, count - 1]; monotone in v, so a window
+// [lo, hi] maps onto every column that can hold a coordinate inside it.
+uint32_t columnOf(double v, double origin, double width, uint32_t count) {
+  const double c = (v - origin) / width;  // floor below, once the range is known to fit
+  if (!(c >= 1.0)) return 0;
+  return c >= double(count - 1) ? count - 1 : static_cast<uint32_t>(c);
+}
+
+// |d| < r + s for a pair that passes disksOverlap, with margin for the double rounding of the
+// test and of the window bounds (a wider window only adds candidates the exact test rejects).
+double windowReach(float r, float max_radius, float coordinate) {
+  return (double(r) + double(max_radius)) * (1.0 + 1e-9) + 1e-12 * std::fabs(double(coordinate));
+}
+
+// The largest float <= v, so that `x >= bound` in float keeps every x >= v.
+float floatAtMost(double v) {
+  float f = static_cast<float>(v);
+  if (double(f) > v) f = std::nextafter(f, -INFINITY);
+  return f;
+}
+float floatAtLeast(double v) {
+  float f = static_cast<float>(v);
+  if (double(f) < v) f = std::nextafter(f, INFINITY);
+  return f;
+}
+
+// std::lower_bound by x, branch-free (the comparison outcome is a coin toss, so a branchy
+// search mispredicts at every step).
+const PackedDisk* firstAtLeast(const PackedDisk* first, const PackedDisk* last, float x) {
+  size_t len = size_t(last - first);
+  if (len == 0) return last;
+  while (len > 1) {
+    const size_t half = len / 2;
+    first = first[half - 1].x < x ? first + half : first;
+    len -= half;
+  }
+  return first->x < x ? first + 1 : first;
+}
+
+int levelForRadius(float r, float base_cell, int max_levels) {
+  int level = 0;
+  float half_cell = 0.5f * base_cell;
+  while (r > half_cell && level < max_levels - 1) {
+    half_cell *= 2.f;
+    ++level;
+  }
+  return level;
+}
+
+class StaticDiskGrid {
+ public:
+  void build(const float* positions, const float* radii, size_t n);
+  size_t size() const { return id_.size(); }
+  // The id stored at index k (storage order: level, column, x; spatially coherent).
+  uint32_t idAt(size_t k) const { return id_[k]; }
+  // Appends the id of every disk overlapping the one stored at k (itself excluded), ascending;
+  // returns the count.
+  size_t query(std::vector<uint32_t>& out, size_t k) const;
+  // Calls emit(m) for every stored index m >= after, m != k, whose disk overlaps disk k (any
+  // order). With after = k + 1 every overlapping pair is found exactly once.
+  template <class Emit>
+  void scan(size_t k, size_t after, Emit&& emit) const;
+  // Keeps only the id mapping (the search is done).
+  void releaseDisks() {
+    std::vector<PackedDisk>().swap(disk_);
+    std::vector<uint32_t>().swap(column_begin_);
+  }
+
+ private:
+  static constexpr int kMaxLevels = 32;
+  std::vector<ColumnLevel> levels_;
+  std::vector<uint32_t> column_begin_;  // per column of every level: first record, then the end
+  std::vector<PackedDisk> disk_;
+  std::vector<uint32_t> id_;
+};
+
+void StaticDiskGrid::build(const float* positions, const float* radii, size_t n) {
+  const float base = suggestedBaseCell(radii, n);
+  std::vector<uint8_t> level(n);
+  float lo_y[kMaxLevels], hi_y[kMaxLevels], lo_z[kMaxLevels], hi_z[kMaxLevels], max_r[kMaxLevels];
+  size_t count[kMaxLevels] = {};
+  for (size_t i = 0; i < n; ++i) {
+    const int l = levelForRadius(radii[i], base, kMaxLevels);
+    level[i] = static_cast<uint8_t>(l);
+    const float y = positions[3 * i + 1], z = positions[3 * i + 2];
+    if (count[l]++ == 0) {
+      lo_y[l] = hi_y[l] = y, lo_z[l] = hi_z[l] = z, max_r[l] = radii[i];
+      continue;
+    }
+    lo_y[l] = std::min(lo_y[l], y), hi_y[l] = std::max(hi_y[l], y);
+    lo_z[l] = std::min(lo_z[l], z), hi_z[l] = std::max(hi_z[l], z);
+    max_r[l] = std::max(max_r[l], radii[i]);
+  }
+  // Column grids: the level's cell size, widened until a level has at most about two columns
+  // per disk (a tiny base cell over a huge extent must not allocate an unbounded table).
+  int level_index[kMaxLevels];
+  size_t columns = 0;
+  levels_.clear();
+  for (int l = 0; l < kMaxLevels; ++l) {
+    level_index[l] = -1;
+    if (count[l] == 0) continue;
+    ColumnLevel c;
+    c.y0 = lo_y[l], c.z0 = lo_z[l], c.max_radius = max_r[l];
+    c.column = double(base) * std::ldexp(1.0, l);
+    const double limit = std::min(2.0 * double(count[l]) + 64.0, 2147483648.0);  // fits uint32
+    for (;;) {
+      const double ny = std::floor((double(hi_y[l]) - c.y0) / c.column) + 1.0;
+      const double nz = std::floor((double(hi_z[l]) - c.z0) / c.column) + 1.0;
+      // Written so that a non-finite extent ends the loop too (one column: still exact).
+      if (!(ny * nz > limit)) {
+        c.ny = ny >= 1.0 ? static_cast<uint32_t>(ny) : 1u, c.nz = nz >= 1.0 ? static_cast<uint32_t>(nz) : 1u;
+        break;
+      }
+      c.column *= 2.0;
+    }
+    c.first_column = columns;
+    columns += size_t(c.ny) * c.nz;
+    level_index[l] = static_cast<int>(levels_.size());
+    levels_.push_back(c);
+  }
+  // Counting sort of the ids by (level, column); ids ascend inside a column.
+  auto columnIndex = [&](size_t i) {
+    const ColumnLevel& c = levels_[size_t(level_index[level[i]])];
+    const uint32_t cy = columnOf(positions[3 * i + 1], c.y0, c.column, c.ny);
+    const uint32_t cz = columnOf(positions[3 * i + 2], c.z0, c.column, c.nz);
+    return c.first_column + size_t(cz) * c.ny + cy;
+  };
+  column_begin_.assign(columns + 1, 0);
+  for (size_t i = 0; i < n; ++i) ++column_begin_[columnIndex(i) + 1];
+  for (size_t k = 0; k < columns; ++k) column_begin_[k + 1] += column_begin_[k];
+  id_.resize(n);
+  {
+    std::vector<uint32_t> fill(column_begin_.begin(), column_begin_.end() - 1);
+    for (size_t i = 0; i < n; ++i) id_[fill[columnIndex(i)]++] = static_cast<uint32_t>(i);
+  }
+  std::vector<uint8_t>().swap(level);
+  // Inside a column by x (ties by id), so that a query's x window is one contiguous run.
+  for (size_t k = 0; k < columns; ++k)
+    std::sort(id_.begin() + column_begin_[k], id_.begin() + column_begin_[k + 1], [&](uint32_t a, uint32_t b) {
+      const float xa = positions[3 * size_t(a)], xb = positions[3 * size_t(b)];
+      return xa != xb ? xa < xb : a < b;
+    });
+  disk_.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    const float* p = positions + 3 * size_t(id_[k]);
+    disk_[k] = {p[0], p[1], p[2], radii[id_[k]]};
+  }
+}
+
+template <class Emit>
+void StaticDiskGrid::scan(size_t k, size_t after, Emit&& emit) const {
+  const PackedDisk& me = disk_[k];
+  const float p[3] = {me.x, me.y, me.z};
+  const float r = me.r;
+  for (const ColumnLevel& c : levels_) {
+    const double reach_y = windowReach(r, c.max_radius, p[1]), reach_z = windowReach(r, c.max_radius, p[2]);
+    const double reach_x = windowReach(r, c.max_radius, p[0]);
+    const float x_lo = floatAtMost(double(p[0]) - reach_x), x_hi = floatAtLeast(double(p[0]) + reach_x);
+    const uint32_t y_lo = columnOf(double(p[1]) - reach_y, c.y0, c.column, c.ny);
+    const uint32_t y_hi = columnOf(double(p[1]) + reach_y, c.y0, c.column, c.ny);
+    const uint32_t z_lo = columnOf(double(p[2]) - reach_z, c.z0, c.column, c.nz);
+    const uint32_t z_hi = columnOf(double(p[2]) + reach_z, c.z0, c.column, c.nz);
+    for (uint32_t cz = z_lo; cz <= z_hi; ++cz) {
+      const size_t row = c.first_column + size_t(cz) * c.ny;
+      for (uint32_t cy = y_lo; cy <= y_hi; ++cy) {
+        const size_t end = column_begin_[row + cy + 1];
+        if (end <= after) continue;  // the whole column precedes `after`
+        const PackedDisk* first = disk_.data() + std::max<size_t>(column_begin_[row + cy], after);
+        const PackedDisk* last = disk_.data() + end;
+        for (const PackedDisk* d = firstAtLeast(first, last, x_lo); d != last && d->x <= x_hi; ++d) {
+          const float q[3] = {d->x, d->y, d->z};
+          const size_t m = size_t(d - disk_.data());
+          if (m != k && disksOverlap(p, r, q, d->r)) emit(m);
+        }
+      }
+    }
+  }
+}
+
+size_t StaticDiskGrid::query(std::vector<uint32_t>& out, size_t k) const {
+  const size_t base = out.size();
+  scan(k, 0, [&](size_t m) { out.push_back(id_[m]); });
+  // Each id sits in one column: no duplicates, only the columns' interleaving to undo.
+  std::sort(out.begin() + base, out.end());
+  return out.size() - base;
+}
+
+// Appends a growing sequence in fixed blocks, so that collecting the pairs never holds a
+// reallocation's two copies or an over-reserved array.
+class BlockList {
+ public:
+  void append(const uint32_t* v, size_t count) {
+    while (count > 0) {
+      if (blocks_.empty() || blocks_.back().size() == kBlock) {
+        blocks_.emplace_back();
+        blocks_.back().reserve(kBlock);
+      }
+      std::vector<uint32_t>& b = blocks_.back();
+      const size_t take = std::min(count, kBlock - b.size());
+      b.insert(b.end(), v, v + take);
+      v += take, count -= take, size_ += take;
+    }
+  }
+  size_t size() const { return size_; }
+  uint32_t operator[](size_t e) const { return blocks_[e / kBlock][e % kBlock]; }
+
+ private:
+  static constexpr size_t kBlock = size_t(1) << 16;
+  std::vector<std::vector<uint32_t>> blocks_;
+  size_t size_ = 0;
+};
+
+// Sets out.begin from out.count with the lists in Morton order of their owners; returns the
+// total length.
+uint64_t layOutInSpatialOrder(NeighborLists& out, const float* positions) {
+  std::vector<uint32_t> order;
+  spatialOrder(order, positions, out.count.size());
+  uint64_t total = 0;
+  for (const uint32_t i : order) {
+    out.begin[i] = total;
+    total += out.count[i];
+  }
+  return total;
+}
+
+// One thread: every overlapping pair is tested once (from its earlier disk in storage order)
+// and written into both lists, which halves the search. The pairs are kept as half lists of
+// storage indices until the degrees are known, then scattered and each list sorted by id.
+void collectPairsOnce(NeighborLists& out, StaticDiskGrid& grid, const float* positions) {
+  const size_t n = grid.size();
+  BlockList half;                          // partners (storage indices) of every k, k ascending
+  std::vector<uint32_t> half_count(n, 0);  // per storage index
+  {
+    std::vector<uint32_t> tmp;
+    for (size_t k = 0; k < n; ++k) {
+      tmp.clear();
+      grid.scan(k, k + 1, [&](size_t m) { tmp.push_back(static_cast<uint32_t>(m)); });
+      half_count[k] = static_cast<uint32_t>(tmp.size());
+      half.append(tmp.data(), tmp.size());
+    }
+    grid.releaseDisks();
+  }
+  // Degrees in storage order (out.count is indexed by id; the half lists by storage index).
+  std::vector<uint32_t> degree(half_count);
+  for (size_t e = 0; e < half.size(); ++e) ++degree[half[e]];
+  // The lists are laid out in Morton order of their owners: the collapse loop reads the lists
+  // of spatial neighbors together, and the grid's (level, column) order would spread them.
+  for (size_t k = 0; k < n; ++k) out.count[grid.idAt(k)] = degree[k];
+  std::vector<uint32_t>().swap(degree);
+  const uint64_t total = layOutInSpatialOrder(out, positions);
+  std::fill(out.count.begin(), out.count.end(), 0u);  // the fill below counts again
+  out.list.resize(total);
+  for (size_t k = 0, e = 0; k < n; ++k) {
+    const uint32_t i = grid.idAt(k);
+    for (const size_t end = e + half_count[k]; e < end; ++e) {
+      const uint32_t j = grid.idAt(half[e]);
+      out.list[out.begin[i] + out.count[i]++] = j;
+      out.list[out.begin[j] + out.count[j]++] = i;
+    }
+  }
+  for (size_t i = 0; i < n; ++i)
+    std::sort(out.list.begin() + out.begin[i], out.list.begin() + out.begin[i] + out.count[i]);
+}
+
+}  // namespace
+
+void queryAllNeighbors(NeighborLists& out, const float* positions, const float* radii, size_t n, uint32_t threads) {
   out.begin.assign(n, 0);
   out.count.assign(n, 0);
   out.list.clear();
   if (n == 0) return;
-  // Queries run in Morton order, so consecutive queries touch the same cells and neighbor
-  // records (the search is memory-bound); lists are stored in that order too.
-  std::vector<uint32_t> order;
-  spatialOrder(order, positions, n);
+  StaticDiskGrid grid;
+  grid.build(positions, radii, n);
+  // Queries run in the grid's storage order, so consecutive queries touch the same columns
+  // (the search is memory-bound).
   const uint32_t workers =
       std::max<uint32_t>(1, std::min<uint32_t>(resolveThreadCount(threads), uint32_t((n + 4095) / 4096)));
   if (workers == 1) {
-    // Reserve from the mean degree of a sample of queries, so the list grows (and is copied)
-    // at most rarely.
-    {
-      std::vector<uint32_t> tmp;
-      const size_t step = std::max<size_t>(1, n / 512);
-      size_t sampled = 0, found = 0;
-      for (size_t k = 0; k < n; k += step, ++sampled) {
-        tmp.clear();
-        const uint32_t i = order[k];
-        found += grid.query(tmp, positions + 3 * size_t(i), radii[i], i, positions, radii);
-      }
-      out.list.reserve(size_t(double(n) * (1.15 * double(found) / double(sampled) + 2.0)));
-    }
-    for (const uint32_t i : order) {
-      out.begin[i] = out.list.size();
-      out.count[i] = static_cast<uint32_t>(grid.query(out.list, positions + 3 * size_t(i), radii[i], i, positions, radii));
-    }
-    if (out.list.capacity() > out.list.size() + out.list.size() / 4) out.list.shrink_to_fit();
+    collectPairsOnce(out, grid, positions);
     return;
   }
   // Several workers: a counting pass, then each worker fills its contiguous range of the order
@@ -244,33 +519,22 @@ void queryAllNeighbors(NeighborLists& out, const SpatialHash& grid, const float*
   };
   parallel([&](size_t b, size_t e, std::vector<uint32_t>& tmp) {
     for (size_t k = b; k < e; ++k) {
-      const uint32_t i = order[k];
       tmp.clear();
-      out.count[i] = static_cast<uint32_t>(grid.query(tmp, positions + 3 * size_t(i), radii[i], i, positions, radii));
+      out.count[grid.idAt(k)] = static_cast<uint32_t>(grid.query(tmp, k));
     }
   });
-  uint64_t total = 0;
-  for (const uint32_t i : order) {
-    out.begin[i] = total;
-    total += out.count[i];
-  }
-  out.list.resize(total);
+  out.list.resize(layOutInSpatialOrder(out, positions));
   parallel([&](size_t b, size_t e, std::vector<uint32_t>& tmp) {
     for (size_t k = b; k < e; ++k) {
-      const uint32_t i = order[k];
       tmp.clear();
-      grid.query(tmp, positions + 3 * size_t(i), radii[i], i, positions, radii);
-      std::copy(tmp.begin(), tmp.end(), out.list.begin() + out.begin[i]);
+      grid.query(tmp, k);
+      std::copy(tmp.begin(), tmp.end(), out.list.begin() + out.begin[grid.idAt(k)]);
     }
   });
 }
 
 void buildNeighborLists(NeighborLists& out, const SurfelCloud& cloud, uint32_t threads) {
-  const size_t n = cloud.size();
-  SpatialHash grid;
-  grid.init(static_cast<uint32_t>(n), suggestedBaseCell(cloud.radii.data(), n), n);
-  for (uint32_t i = 0; i < n; ++i) grid.insert(i, cloud.positions.data(), cloud.radii.data());
-  queryAllNeighbors(out, grid, cloud.positions.data(), cloud.radii.data(), n, threads);
+  queryAllNeighbors(out, cloud.positions.data(), cloud.radii.data(), cloud.size(), threads);
 }
 
 void buildNeighborListsBruteForce(NeighborLists& out, const SurfelCloud& cloud) {

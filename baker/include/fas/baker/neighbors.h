@@ -50,7 +50,6 @@ class SpatialHash {
   uint32_t bucket_mask_ = 0;
   std::vector<uint32_t> head_;     // per bucket: first id or kNone
   std::vector<uint32_t> next_;     // per id: next id in the bucket chain
-  std::vector<uint32_t> prev_;     // per id: previous id (kNone: it is the head)
   std::vector<uint8_t> level_;     // per id; kNotInserted when absent
   size_t inserted_ = 0;
   uint32_t level_count_[kMaxLevels] = {};
@@ -78,10 +77,11 @@ float suggestedBaseCell(const float* radii, size_t count);
 // Output is identical for any thread count.
 void buildNeighborLists(NeighborLists& out, const SurfelCloud& cloud, uint32_t threads);
 
-// The neighbor lists of ids [0, count) against everything inserted in `grid` (which must hold
-// exactly those ids at those positions), with `threads` workers; identical for any count.
-void queryAllNeighbors(NeighborLists& out, const SpatialHash& grid, const float* positions, const float* radii,
-                       size_t count, uint32_t threads);
+// The neighbor lists of the disks [0, count) among themselves, with `threads` workers; identical
+// for any count. Uses a static column grid (sorted once) instead of a SpatialHash: the cloud does
+// not change during the search, and contiguous runs are several times faster than hash chains.
+void queryAllNeighbors(NeighborLists& out, const float* positions, const float* radii, size_t count,
+                       uint32_t threads);
 
 // O(n^2) reference: the same relation by brute force (tests only).
 void buildNeighborListsBruteForce(NeighborLists& out, const SurfelCloud& cloud);
