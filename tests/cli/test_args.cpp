@@ -81,6 +81,12 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE_FALSE(long_value.ok);
     REQUIRE(long_value.error == "--levels: expected an integer from 1 to 32, got \"" + std::string(80, '9') + "...\"");
   }
+  SECTION("output extensions are case-insensitive") {
+    const auto r = parse({"in.ply", "OUT.GLB"});
+    REQUIRE(r.ok);
+    REQUIRE(r.args.output == "OUT.GLB");
+    REQUIRE_FALSE(parse({"in.ply", "out.glbx"}).ok);
+  }
   SECTION("--info takes one input, --json optional") {
     auto r = parse({"--info", "a.ply", "--json"});
     REQUIRE(r.ok);

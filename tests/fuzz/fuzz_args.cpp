@@ -3,6 +3,7 @@
 // that fails gives a one-line error without the "fas-bake: " prefix (main adds it); a parse
 // that succeeds gives a mode with what it needs (Bake: input and a .gltf/.glb/.ply output;
 // Info: an input) and a configuration inside its documented limits.
+#include <cctype>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -17,9 +18,13 @@ namespace {
 
 using fas::fuzz::broken;
 
+// Case-insensitive, as extensions are (fileExtension lowers them: OUT.GLB is a GLB).
 bool endsWith(const std::string& s, const char* tail) {
   const std::string t = tail;
-  return s.size() >= t.size() && s.compare(s.size() - t.size(), t.size(), t) == 0;
+  if (s.size() < t.size()) return false;
+  for (size_t i = 0; i < t.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(s[s.size() - t.size() + i])) != t[i]) return false;
+  return true;
 }
 
 }  // namespace
