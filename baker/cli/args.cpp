@@ -209,6 +209,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
 
   if (info) {
     if (positional.size() != 1) return fail("--info needs exactly one INPUT");
+    if (positional[0].empty()) return fail("empty file name");
     if (!a.report_path.empty() || a.config.compress) return fail("--report and --compress need a bake, not --info");
     a.mode = Mode::Info;
     a.input = positional[0];

@@ -81,6 +81,10 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE_FALSE(long_value.ok);
     REQUIRE(long_value.error == "--levels: expected an integer from 1 to 32, got \"" + std::string(80, '9') + "...\"");
   }
+  SECTION("an empty file name is a usage error, for a bake and for --info") {
+    REQUIRE(parse({"", "out.glb"}).error == "empty file name");
+    REQUIRE(parse({"--info", ""}).error == "empty file name");
+  }
   SECTION("output extensions are case-insensitive") {
     const auto r = parse({"in.ply", "OUT.GLB"});
     REQUIRE(r.ok);
