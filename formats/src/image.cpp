@@ -42,6 +42,27 @@ bool bytesCanHold(const uint8_t* data, size_t size, uint64_t w, uint64_t h) {
   return w * h <= uint64_t(size) * 8192 + kSlack;
 }
 
+// stb grows its IDAT buffer to each chunk's declared length before reading it, so a 73-byte
+// PNG whose IDAT declared 1.9 GB cost a 1.9 GB allocation (found by fuzz_gltf). Every chunk up
+// to IEND must fit in the bytes present. Returns the first chunk that does not, or "" when all
+// fit; `declared` and `remaining` describe it.
+std::string pngChunkPastEnd(const uint8_t* data, size_t size, uint64_t& declared, uint64_t& remaining) {
+  for (size_t at = 8; at + 8 <= size;) {
+    const uint64_t len = uint64_t(data[at]) << 24 | uint64_t(data[at + 1]) << 16 | uint64_t(data[at + 2]) << 8 | data[at + 3];
+    std::string type(reinterpret_cast<const char*>(data + at + 4), 4);
+    for (char& c : type)
+      if (c < 0x20 || c > 0x7e) c = '?';
+    if (len + 4 > size - at - 8) {  // data and CRC
+      declared = len;
+      remaining = size - at - 8;
+      return type;
+    }
+    if (type == "IEND") break;
+    at += 12 + size_t(len);
+  }
+  return "";
+}
+
 }  // namespace
 
 bool decodeImage(const uint8_t* data, size_t size, const std::string& name, Image& image,
@@ -60,6 +81,15 @@ bool decodeImage(const uint8_t* data, size_t size, const std::string& name, Imag
   if (stbi_is_hdr_from_memory(data, length)) {
     error = name + ": HDR (Radiance) images are not supported as textures";
     return false;
+  }
+  if (size >= 8 && std::memcmp(data, "\x89PNG\r\n\x1a\n", 8) == 0) {
+    uint64_t declared = 0, remaining = 0;
+    const std::string chunk = pngChunkPastEnd(data, size, declared, remaining);
+    if (!chunk.empty()) {
+      error = name + ": PNG chunk " + chunk + " declares " + std::to_string(declared) + " bytes but only " +
+              std::to_string(remaining) + " remain (truncated)";
+      return false;
+    }
   }
   int width = 0, height = 0, channels = 0;
   // stb refuses PNGs over 2^30 decoded bytes itself, but then reports "unknown image type";

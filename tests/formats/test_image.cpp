@@ -3,12 +3,14 @@
 #include <stb_image_write.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 
 #include "fas/formats/image.h"
 
+using Catch::Matchers::EndsWith;
 using Catch::Matchers::StartsWith;
 
 namespace {
@@ -77,7 +79,18 @@ TEST_CASE("decodeImage") {
     REQUIRE(fas::encodePng(kRgba.data(), 3, 2, 4, png, error));
     png.resize(png.size() / 2);
     REQUIRE_FALSE(fas::decodeImage(png.data(), png.size(), "x.png", image, error));
-    CHECK_THAT(error, StartsWith("x.png: cannot decode image ("));
+    CHECK_THAT(error, StartsWith("x.png: PNG chunk IDAT declares "));
+    CHECK_THAT(error, EndsWith(" remain (truncated)"));
+  }
+  SECTION("a PNG chunk declaring more bytes than the file holds is refused before stb reads it") {
+    // stb grows its buffer to the declared IDAT length first (a 1.9 GB allocation, fuzz_gltf).
+    REQUIRE(fas::encodePng(kRgba.data(), 3, 2, 4, png, error));
+    const std::vector<uint8_t> idat = {'I', 'D', 'A', 'T'};
+    const auto at = std::search(png.begin(), png.end(), idat.begin(), idat.end()) - png.begin() - 4;
+    png[size_t(at)] = 0x71, png[size_t(at) + 1] = 0xe0, png[size_t(at) + 2] = 0x00, png[size_t(at) + 3] = 0x10;
+    REQUIRE_FALSE(fas::decodeImage(png.data(), png.size(), "x.png", image, error));
+    CHECK_THAT(error, StartsWith("x.png: PNG chunk IDAT declares 1910505488 bytes but only "));
+    CHECK(image.rgba.empty());
   }
   SECTION("a PNG header claiming 20000 x 20000 texels is refused before decoding") {
     REQUIRE(fas::encodePng(kRgba.data(), 3, 2, 4, png, error));
