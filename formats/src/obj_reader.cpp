@@ -127,6 +127,39 @@ std::string scanObj(const std::string& text, ScanResult& scan) {
   return "";
 }
 
+// The line number of the index-th (0-based) element of `key` ("v", "vt" or "vn"); 0 if absent.
+size_t lineOfElement(const std::string& text, std::string_view key, size_t index) {
+  size_t line_no = 0, pos = 0, seen = 0;
+  while (pos < text.size()) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::string_view line(text.data() + pos, end - pos);
+    pos = end + 1;
+    ++line_no;
+    if (nextToken(line) == key && seen++ == index) return line_no;
+  }
+  return 0;
+}
+
+// tinyobjloader parses numbers itself, and not always as std::from_chars does in the scan:
+// fuzzing found "0e3992423", which is 0 but which it reads as 0 * 10^3992423 = NaN. So its
+// results are checked too. Returns "" or the problem, naming the line.
+std::string checkParsedFinite(const std::string& text, const tinyobj::attrib_t& attrib) {
+  struct Array {
+    const std::vector<tinyobj::real_t>& values;
+    size_t per_element;
+    const char* key;
+  };
+  const Array arrays[] = {{attrib.vertices, 3, "v"}, {attrib.colors, 3, "v"}, {attrib.texcoords, 2, "vt"},
+                          {attrib.normals, 3, "vn"}};
+  for (const Array& a : arrays)
+    for (size_t k = 0; k < a.values.size(); ++k)
+      if (!std::isfinite(a.values[k]))
+        return "line " + std::to_string(lineOfElement(text, a.key, k / a.per_element)) + ": '" + a.key +
+               "' line reads as a non-finite value (a number with an exponent out of range?)";
+  return "";
+}
+
 std::string dirOf(const std::string& path) {
   const size_t slash = path.find_last_of('/');
   if (slash == std::string::npos) return ".";
@@ -262,6 +295,7 @@ bool readObjFromMemory(const uint8_t* data, size_t size, const std::string& path
     const size_t nvt = attrib.texcoords.size() / 2;
     const size_t nvn = attrib.normals.size() / 3;
     if (nv != scan.v) return failWith("OBJ parse error: read " + std::to_string(nv) + " vertices, counted " + std::to_string(scan.v));
+    if (std::string problem = checkParsedFinite(text, attrib); !problem.empty()) return failWith(problem);
 
     // Materials and texture.
     std::vector<int32_t> material_map(materials.size() + 1, -1);  // tinyobj id + 1 -> model material

@@ -10,6 +10,8 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_hierarchy.cpp 
 # "fas-bake: <file>: <problem>" on stderr, no output file (cli_hostile.cmake). Plus one usage
 # error (exit 1) and one output error (exit 3).
 if(TARGET fas-bake)
+  # Re-run CMake when the list changes, so that a new file gets its test without a fresh build.
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS expected.txt)
   file(STRINGS expected.txt lines REGEX "^[^# ]+ +(ply|gltf|obj) +error: ")
   foreach(line IN LISTS lines)
     string(REGEX MATCH "^[^ ]+" file "${line}")
