@@ -24,6 +24,7 @@ target_sources(fas_baker PRIVATE
   src/render.cpp
   src/baselines.cpp
   src/neighbors.cpp
+  src/packed_neighbors.cpp
   src/cost.cpp
   src/representative.cpp
   src/simplify.cpp

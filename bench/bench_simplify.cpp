@@ -139,6 +139,27 @@ int main(int argc, char** argv) {
   fas::SurfelHierarchy hp;
   const Timing par = timeIt([&] { fas::simplify(hp, surfels, config, nullptr, &stats); });
 
+  // The input taken over as the leaves (fas-bake's path): the peak counts the input itself,
+  // since it becomes part of the output instead of staying beside it.
+  size_t moved_peak = 0;
+  bool moved_identical = false;
+  const size_t input_bytes =
+      (surfels.positions.size() + surfels.normals.size() + surfels.radii.size() + surfels.colors.size()) * sizeof(float);
+  {
+    fas::SurfelCloud moved = surfels;  // exact capacities, as surfelize leaves them
+    fas::SurfelHierarchy hm, hc;
+    config.threads = 1;
+    const size_t live0 = g_live.load();
+    g_peak.store(live0);
+    fas::simplify(hm, std::move(moved), config);
+    moved_peak = g_peak.load() - live0 + input_bytes;
+    fas::simplify(hc, surfels, config);
+    moved_identical = hm.surfels.positions == hc.surfels.positions && hm.surfels.normals == hc.surfels.normals &&
+                      hm.surfels.radii == hc.surfels.radii && hm.surfels.colors == hc.surfels.colors &&
+                      hm.parent == hc.parent && hm.error == hc.error && hm.children == hc.children &&
+                      hm.child_offset == hc.child_offset;
+  }
+
   const fas::SimplifyStats& s = best_stats;
   std::printf("meshopt_simplifyPoints to 10%%: %zu points, %.3f s wall, %.3f s cpu, heap peak %.1f B/input point\n",
               meshopt_count, meshopt.wall, meshopt.cpu, double(meshopt_heap) / double(n));
@@ -161,6 +182,10 @@ int main(int argc, char** argv) {
               "        simplifier working set (own accounting) %.1f B, ru_maxrss growth %.1f B/input surfel\n",
               double(heap_growth) / double(n), double(hierarchy_bytes) / double(n),
               double(s.peak_working_bytes) / double(n), 1024.0 * double(rss_after - rss_before) / double(n));
+  std::printf("        input taken over as the leaves (as fas-bake does): heap peak counting the input %.1f B/input\n"
+              "        surfel (input copied: %.1f B counting the input); output %s to the copying call's\n",
+              double(moved_peak) / double(n), double(heap_growth + input_bytes) / double(n),
+              moved_identical ? "identical" : "DIFFERENT");
   std::printf("ratio fas (full hierarchy, cpu) / meshopt (10%%, cpu): %.2fx   [target <= 5x]\n", one.cpu / meshopt.cpu);
   std::printf("target full hierarchy <= 1 s on one core: %s (%.3f s cpu)\n", one.cpu <= 1.0 ? "met" : "NOT met", one.cpu);
   std::printf("target <= 200 B per input surfel (heap peak growth incl. output): %s (%.1f B)\n",

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "fas/baker/cut.h"
 #include "fas/runtime/hierarchy.h"
@@ -237,8 +238,7 @@ void bake(BakedAsset& out, BakeStats& stats, const InputModel& model, const Bake
   surfelize(cloud, stats.surfelize, model, surfelize_options, context);
   const auto t1 = Clock::now();
   SurfelHierarchy hierarchy;
-  simplify(hierarchy, cloud, simplify_config, context, &stats.simplify);
-  cloud = SurfelCloud{};  // the hierarchy holds a copy of every input surfel
+  simplify(hierarchy, std::move(cloud), simplify_config, context, &stats.simplify);  // the leaves
   const auto t2 = Clock::now();
   if (context) context->report("levels", 0.f);
   buildBakedAsset(out, hierarchy, config.levels);

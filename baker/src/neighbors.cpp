@@ -53,6 +53,15 @@ void SpatialHash::init(uint32_t capacity_ids, float base_cell, size_t bucket_cou
   }
 }
 
+void SpatialHash::reserveIds(uint32_t capacity_ids) {
+  if (capacity_ids <= level_.size()) return;
+  // reserve first: resize alone may round the capacity up.
+  next_.reserve(capacity_ids);
+  next_.resize(capacity_ids, kNone);
+  level_.reserve(capacity_ids);
+  level_.resize(capacity_ids, kNotInserted);
+}
+
 int SpatialHash::levelFor(float r) const {
   int level = 0;
   float half_cell = 0.5f * base_cell_;

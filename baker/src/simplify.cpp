@@ -2,10 +2,13 @@
 // simplify.h for the pseudocode), recorded as a SurfelHierarchy.
 //
 // Data layout (flat arrays, no per-surfel containers):
-//   - node attributes live directly in out.surfels (reserved for the worst case 2N - 1 nodes,
-//     so pointers stay valid); OKLab colors for the cost in a parallel array;
-//   - neighbor lists: the initial CSR (symmetric) followed by an append-only pool holding the
-//     lists of representatives and of rebuilt neighborhoods, compacted when half of it is garbage;
+//   - node attributes live directly in out.surfels (the input's arrays, taken over or copied);
+//     every per-node array is reserved to the same capacity, grown in steps of N/8 between
+//     collapses only (so pointers stay valid within one); OKLab colors for the cost in a
+//     parallel array;
+//   - neighbor lists: the initial lists (symmetric, packed as varint gaps: packed_neighbors.h)
+//     and an append-only pool holding the lists of representatives and of rebuilt
+//     neighborhoods, compacted when half of it is garbage;
 //   - reverse links "who lists me": for an input surfel, its own initial list (the initial
 //     relation is symmetric, and a B_k that was rebuilt no longer needs to hear about members
 //     that were already dead when it was rebuilt), plus a free-listed chain of entries for every
@@ -28,6 +31,7 @@
 #include <vector>
 
 #include "fas/baker/neighbors.h"
+#include "fas/baker/packed_neighbors.h"
 #include "fas/baker/representative.h"
 
 namespace fas {
@@ -78,9 +82,10 @@ size_t bytesOf(const std::vector<T>& v) {
 
 class Simplifier {
  public:
-  Simplifier(SurfelHierarchy& out, const SurfelCloud& input, const SimplifyConfig& config, const Context* context,
-             SimplifyStats& stats)
-      : out_(out), in_(input), cfg_(config), ctx_(context), st_(stats) {}
+  // Exactly one of copy_from and take_from is set.
+  Simplifier(SurfelHierarchy& out, const SurfelCloud* copy_from, SurfelCloud* take_from, const SimplifyConfig& config,
+             const Context* context, SimplifyStats& stats)
+      : out_(out), copy_from_(copy_from), take_from_(take_from), cfg_(config), ctx_(context), st_(stats) {}
 
   void run();
 
@@ -90,11 +95,17 @@ class Simplifier {
             out_.surfels.colors.data()};
   }
   static constexpr uint64_t kPoolBit = uint64_t(1) << 63;  // list_begin_ refers to pool_
-  const uint32_t* listOf(uint32_t n) const {
-    const uint64_t b = list_begin_[n];
-    return b & kPoolBit ? pool_.data() + (b & ~kPoolBit) : lists_.data() + b;
-  }
   bool inPool(uint32_t n) const { return (list_begin_[n] & kPoolBit) != 0; }
+  // Calls f(j) for every entry of n's list (the pool's, else its initial one), ascending.
+  template <class F>
+  void forEachListed(uint32_t n, F&& f) const {
+    if (inPool(n)) {
+      const uint32_t* l = pool_.data() + (list_begin_[n] & ~kPoolBit);
+      for (uint32_t k = 0, c = list_size_[n]; k < c; ++k) f(l[k]);
+    } else {
+      initial_.forEach(n, f);
+    }
+  }
   float costOf(const std::vector<uint32_t>& members) const;
   float keyFor(uint32_t node, float cost);
   // Indexed binary heap: one entry per queued node (heap_pos_), so removed and re-costed
@@ -114,31 +125,34 @@ class Simplifier {
   void addReverse(uint32_t member, uint32_t owner);
   void rebuildFromGrid(uint32_t n);
   void collapse(uint32_t i);
+  // Reserves every per-node array (output, lab_, the loop's state, the grid) for `capacity`.
+  void reserveNodes(size_t capacity);
   void maybeCompact();
   void notePeak();
 
   SurfelHierarchy& out_;
-  const SurfelCloud& in_;
+  const SurfelCloud* copy_from_;
+  SurfelCloud* take_from_;
   const SimplifyConfig& cfg_;
   const Context* ctx_;
   SimplifyStats& st_;
 
   uint32_t n0_ = 0;           // input count
-  uint64_t initial_edges_ = 0;
+  size_t node_capacity_ = 0;  // what every per-node array is reserved for
   float color_norm_ = 0.f;
   bool has_color_ = true;
 
   std::vector<float> lab_;    // OKLab color per node (empty when !has_color)
+  // Per node: kAlive, plus kCostStale once the list lost a live member after its cost in the
+  // heap was computed (the lazy re-cost's trigger); 0 for a removed node.
+  static constexpr uint8_t kAlive = 1, kCostStale = 2;
   std::vector<uint8_t> alive_;
   std::vector<uint32_t> heap_pos_;    // per node: index in heap_, kNone when not queued
   std::vector<uint32_t> mark_;        // per node: stamp of the collapse that touches it
-  std::vector<uint64_t> list_begin_;  // per node: into lists_
+  std::vector<uint64_t> list_begin_;  // per node: kPoolBit | offset into pool_, or its initial list
   std::vector<uint32_t> list_size_;
   std::vector<uint32_t> list_live_;   // live members in the list (virtual ones excluded)
-  std::vector<uint32_t> cost_live_;   // list_live_ when the cost in the heap was computed
-  std::vector<uint64_t> initial_begin_;   // the initial lists in lists_ (reverse links of leaves)
-  std::vector<uint32_t> initial_count_;
-  std::vector<uint32_t> lists_;       // the initial CSR (also the reverse links of the leaves)
+  PackedNeighborLists initial_;       // the initial lists (also the reverse links of the leaves)
   std::vector<uint32_t> pool_;        // append-only pool of later lists, compacted
   uint64_t pool_live_ = 0;            // entries of the pool still referenced
   size_t peak_extra_ = 0;             // transient buffers alive during notePeak()
@@ -151,6 +165,7 @@ class Simplifier {
   uint32_t stamp_ = 0;
 
   std::vector<uint32_t> members_, cost_members_, list_, rebuild_;
+  std::vector<std::pair<uint64_t, uint32_t>> compact_order_;  // (pool offset, node), compaction only
 };
 
 float Simplifier::costOf(const std::vector<uint32_t>& members) const {
@@ -167,9 +182,9 @@ float Simplifier::keyFor(uint32_t, float cost) {
 void Simplifier::gatherLive(std::vector<uint32_t>& members, uint32_t n) const {
   members.clear();
   members.push_back(n);
-  const uint32_t* l = listOf(n);
-  for (uint32_t k = 0; k < list_size_[n]; ++k)
-    if (alive_[l[k]]) members.push_back(l[k]);
+  forEachListed(n, [&](uint32_t j) {
+    if (alive_[j]) members.push_back(j);
+  });
 }
 
 void Simplifier::addReverse(uint32_t member, uint32_t owner) {
@@ -197,7 +212,7 @@ void Simplifier::setList(uint32_t n, const std::vector<uint32_t>& list) {
   for (uint32_t m : list) addReverse(m, n);
   if (!list.empty()) {
     gatherLive(cost_members_, n);
-    cost_live_[n] = list_live_[n];
+    alive_[n] = kAlive;
     push(n, costOf(cost_members_));
   } else {
     heapRemove(n);  // paper-notes 10: a neighborhood without neighbors is never popped
@@ -265,27 +280,54 @@ void Simplifier::rebuildFromGrid(uint32_t n) {
 
 void Simplifier::maybeCompact() {
   if (pool_.size() < (size_t(1) << 16) || pool_.size() < 2 * pool_live_) return;
-  // Copy the live lists, in node order, into a fresh pool.
-  std::vector<uint32_t> fresh;
-  fresh.reserve(pool_live_ + pool_live_ / 2 + 1024);
+  // Slide the live lists down in place, in pool order (each moves to a lower offset, so a
+  // forward copy never overwrites a list not yet moved): no second pool at the peak, only
+  // one (offset, node) pair per live list. The pool keeps its capacity for the lists to come.
+  compact_order_.clear();
   const uint32_t nodes = out_.nodeCount();
-  for (uint32_t n = 0; n < nodes; ++n) {
-    if (!alive_[n] || !inPool(n)) continue;
-    const uint64_t b = list_begin_[n] & ~kPoolBit;
-    list_begin_[n] = kPoolBit | fresh.size();
-    fresh.insert(fresh.end(), pool_.begin() + b, pool_.begin() + b + list_size_[n]);
+  for (uint32_t n = 0; n < nodes; ++n)
+    if (alive_[n] && inPool(n)) compact_order_.emplace_back(list_begin_[n] & ~kPoolBit, n);
+  std::sort(compact_order_.begin(), compact_order_.end());
+  uint64_t to = 0;
+  for (const auto& [from, n] : compact_order_) {
+    std::copy(pool_.begin() + from, pool_.begin() + from + list_size_[n], pool_.begin() + to);
+    list_begin_[n] = kPoolBit | to;
+    to += list_size_[n];
   }
-  peak_extra_ = bytesOf(fresh);
+  peak_extra_ = bytesOf(compact_order_);
   notePeak();
   peak_extra_ = 0;
-  pool_.swap(fresh);
-  pool_live_ = pool_.size();
+  std::vector<std::pair<uint64_t, uint32_t>>().swap(compact_order_);
+  pool_.resize(to);
+  pool_live_ = to;
+}
+
+void Simplifier::reserveNodes(size_t capacity) {
+  node_capacity_ = capacity;
+  SurfelCloud& sc = out_.surfels;
+  sc.positions.reserve(3 * capacity);
+  sc.normals.reserve(3 * capacity);
+  sc.radii.reserve(capacity);
+  sc.colors.reserve(3 * capacity);
+  out_.parent.reserve(capacity);
+  out_.error.reserve(capacity);
+  out_.child_offset.reserve(capacity + 1);
+  out_.children.reserve(capacity);
+  if (has_color_) lab_.reserve(3 * capacity);
+  alive_.reserve(capacity);
+  heap_pos_.reserve(capacity);
+  mark_.reserve(capacity);
+  list_begin_.reserve(capacity);
+  list_size_.reserve(capacity);
+  list_live_.reserve(capacity);
+  rev_head_.reserve(capacity);
+  grid_.reserveIds(static_cast<uint32_t>(capacity));
 }
 
 void Simplifier::notePeak() {
   size_t b = bytesOf(lab_) + bytesOf(alive_) + bytesOf(heap_pos_) + bytesOf(mark_) + bytesOf(list_begin_) +
-             bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(cost_live_) + bytesOf(initial_begin_) + bytesOf(initial_count_) +
-             bytesOf(lists_) + bytesOf(pool_) + peak_extra_ + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
+             bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(initial_.begin) + bytesOf(initial_.count) +
+             bytesOf(initial_.bytes) + bytesOf(pool_) + peak_extra_ + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
              grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(rebuild_);
   st_.peak_working_bytes = std::max(st_.peak_working_bytes, b);
 }
@@ -294,6 +336,8 @@ void Simplifier::collapse(uint32_t i) {
   // paper-notes 8: only the live members of B_i can be removed; the virtual copies are already
   // represented by other live surfels, so they take no part in the fit either (they would count
   // their area twice). members_[0] = s_i, then ascending.
+  // Room for node s first: a growth reallocates, and the pointers below must stay valid.
+  if (out_.nodeCount() == node_capacity_) reserveNodes(node_capacity_ + std::max<size_t>(n0_ / 8, 64));
   gatherLive(members_, i);
   assert(members_.size() >= 2);
   const uint32_t s = out_.nodeCount();
@@ -308,14 +352,14 @@ void Simplifier::collapse(uint32_t i) {
   RepresentativeInfo info;
   RepresentativeOptions ropt;
   ropt.literal_radius = cfg_.literal_radius;
-  ropt.visibility_color = cfg_.visibility_color && in_.has_color;
+  ropt.visibility_color = cfg_.visibility_color && has_color_;
   ropt.seed = cfg_.seed;
   computeRepresentative(p, nrm, &r, c, &info, arrays(), members_.data(), members_.size(), ropt, step);
   if (info.degenerate_fit) ++st_.degenerate_fits;
   st_.eq9_samples += info.eq9_samples;
   st_.eq9_hits += info.eq9_hits;
 
-  // Append node s (capacity reserved: no reallocation, pointers stay valid).
+  // Append node s (capacity reserved above: no reallocation, pointers stay valid).
   SurfelCloud& sc = out_.surfels;
   sc.positions.insert(sc.positions.end(), p, p + 3);
   sc.normals.insert(sc.normals.end(), nrm, nrm + 3);
@@ -339,13 +383,12 @@ void Simplifier::collapse(uint32_t i) {
     out_.children.push_back(m);
   }
   out_.child_offset.push_back(static_cast<uint32_t>(out_.children.size()));
-  alive_.push_back(1);
+  alive_.push_back(kAlive);
   heap_pos_.push_back(kNone);
   mark_.push_back(0);
   list_begin_.push_back(kPoolBit | pool_.size());
   list_size_.push_back(0);
   list_live_.push_back(0);
-  cost_live_.push_back(0);
   rev_head_.push_back(kNone);
 
   for (uint32_t m : members_) {
@@ -362,16 +405,13 @@ void Simplifier::collapse(uint32_t i) {
   ++stamp_;
   const uint32_t mark_listed = stamp_;
   list_.clear();
-  for (uint32_t m : members_) {
-    const uint32_t* l = listOf(m);
-    for (uint32_t k = 0; k < list_size_[m]; ++k) {
-      const uint32_t j = l[k];
+  for (uint32_t m : members_)
+    forEachListed(m, [&](uint32_t j) {
       if (alive_[j] && mark_[j] != mark_member && mark_[j] != mark_listed) {
         mark_[j] = mark_listed;
         list_.push_back(j);
       }
-    }
-  }
+    });
   std::sort(list_.begin(), list_.end());
   grid_.insert(s, sc.positions.data(), sc.radii.data());
   if (list_.empty()) {
@@ -388,11 +428,11 @@ void Simplifier::collapse(uint32_t i) {
   auto lose = [&](uint32_t k) {
     if (!alive_[k] || mark_[k] == mark_member || k == s) return;
     assert(list_live_[k] > 0);
+    alive_[k] = kAlive | kCostStale;
     if (--list_live_[k] == 0) rebuild_.push_back(k);
   };
   for (uint32_t m : members_) {
-    if (m < n0_)
-      for (uint64_t e = initial_begin_[m], end = e + initial_count_[m]; e < end; ++e) lose(lists_[e]);
+    if (m < n0_) initial_.forEach(m, lose);
     uint32_t e = rev_head_[m];
     while (e != kNone) {
       const uint32_t nx = rev_next_[e];
@@ -417,36 +457,48 @@ void Simplifier::collapse(uint32_t i) {
 void Simplifier::run() {
   const auto t0 = Clock::now();
   const double c0 = cpuNow();
-  n0_ = static_cast<uint32_t>(in_.size());
-  assert(in_.size() < kNoParent / 2);
-  has_color_ = in_.has_color;
-  // Every collapse removes >= 2 live surfels and adds 1, so there are at most 2N - 1 nodes; in
-  // practice a collapse replaces 4-8 and the forest has about 1.2 N nodes. Reserve 4/3 N and
-  // let the arrays grow in the rare case beyond (nothing holds raw pointers across a collapse).
-  const size_t cap = n0_ == 0 ? 0 : size_t(n0_) + size_t(n0_) / 3 + 16;
+  const SurfelCloud& input = copy_from_ ? *copy_from_ : *take_from_;
+  n0_ = static_cast<uint32_t>(input.size());
+  assert(input.size() < kNoParent / 2);
+  has_color_ = input.has_color;
+  // Every collapse removes >= 2 live surfels and adds 1, so there are at most 2N - 1 nodes. The
+  // forests of the real models have 1.05-1.15 N nodes (meshes and dense scans; a collapse
+  // replaces 4-10) and up to 1.7 N (the sven scan: 2-3 per collapse). Reserve 7/6 N and grow
+  // in steps of N/8 (reserveNodes), never by doubling.
+  const size_t cap = n0_ == 0 ? 0 : size_t(n0_) + size_t(n0_) / 6 + 16;
 
   out_ = SurfelHierarchy{};
   out_.leaf_count = n0_;
-  out_.surfels.has_color = in_.has_color;
-  out_.surfels.reserve(cap);
-  out_.surfels.positions = in_.positions;
-  out_.surfels.normals = in_.normals;
-  out_.surfels.radii = in_.radii;
-  out_.surfels.colors = in_.colors;
-  out_.surfels.reserve(cap);
-  out_.parent.reserve(cap);
+  // The leaves: the input's arrays themselves, or a copy. Room for the interior nodes is made
+  // after the neighbor search, whose lists and grid are the larger transient.
+  if (take_from_) {
+    out_.surfels = std::move(*take_from_);
+    *take_from_ = SurfelCloud{};
+  } else {
+    out_.surfels = input;
+  }
+  if (n0_ == 0) {
+    out_.child_offset.assign(1, 0);
+    return;
+  }
+
+  // Section 3: exact initial neighbor lists (parallel, deterministic).
+  {
+    NeighborLists nl;
+    queryAllNeighbors(nl, out_.surfels.positions.data(), out_.surfels.radii.data(), n0_, cfg_.threads);
+    packNeighborLists(initial_, std::move(nl), cfg_.threads);
+  }
+  // The dynamic grid of the collapse loop, built after the search's own static grid is gone.
+  grid_.init(static_cast<uint32_t>(cap), suggestedBaseCell(out_.surfels.radii.data(), n0_), n0_);
+  for (uint32_t i = 0; i < n0_; ++i) grid_.insert(i, out_.surfels.positions.data(), out_.surfels.radii.data());
+  reserveNodes(cap);
   out_.parent.assign(n0_, kNoParent);
-  out_.error.reserve(cap);
   out_.error.assign(n0_, 0.f);
-  out_.child_offset.reserve(cap + 1);
   out_.child_offset.assign(size_t(n0_) + 1, 0);
-  out_.children.reserve(cap);
-  if (n0_ == 0) return;
 
   if (has_color_) {
-    lab_.reserve(3 * cap);
     lab_.resize(3 * size_t(n0_));
-    for (size_t i = 0; i < n0_; ++i) linearRgbToOklab(lab_.data() + 3 * i, in_.colors.data() + 3 * i);
+    for (size_t i = 0; i < n0_; ++i) linearRgbToOklab(lab_.data() + 3 * i, out_.surfels.colors.data() + 3 * i);
     const float diameter = pointSetDiameter(lab_.data(), n0_);
     // paper-notes 3: the exact diameter; Robust bounds it below so that color noise on a
     // near-gray model is not amplified into feature-sized variations. 0 (all colors equal): g = 0.
@@ -454,45 +506,21 @@ void Simplifier::run() {
     if (cfg_.cost == CostVariant::Robust && diameter > 0.f) color_norm_ = std::max(diameter, kMinColorRange);
   }
   st_.color_normalizer = color_norm_;
-
-  // Section 3: exact initial neighbor lists (parallel, deterministic).
-  {
-    NeighborLists nl;
-    queryAllNeighbors(nl, out_.surfels.positions.data(), out_.surfels.radii.data(), n0_, cfg_.threads);
-    initial_begin_ = std::move(nl.begin);
-    initial_count_ = std::move(nl.count);
-    lists_ = std::move(nl.list);
-  }
-  // The dynamic grid of the collapse loop, built after the search's own static grid is gone.
-  grid_.init(static_cast<uint32_t>(cap), suggestedBaseCell(in_.radii.data(), n0_), n0_);
-  for (uint32_t i = 0; i < n0_; ++i) grid_.insert(i, out_.surfels.positions.data(), out_.surfels.radii.data());
-  initial_edges_ = lists_.size();
   st_.seconds_neighbors = secondsSince(t0);
   st_.cpu_seconds_neighbors = cpuNow() - c0;
   const auto t1 = Clock::now();
   const double c1 = cpuNow();
 
-  alive_.reserve(cap);
-  alive_.assign(n0_, 1);
-  heap_pos_.reserve(cap);
+  alive_.assign(n0_, kAlive);
   heap_pos_.assign(n0_, kNone);
-  mark_.reserve(cap);
   mark_.assign(n0_, 0);
-  list_begin_.reserve(cap);
-  list_size_.reserve(cap);
-  list_live_.reserve(cap);
-  cost_live_.reserve(cap);
-  rev_head_.reserve(cap);
   list_begin_.resize(n0_);
   list_size_.resize(n0_);
   for (uint32_t i = 0; i < n0_; ++i) {
-    list_begin_[i] = initial_begin_[i];
-    list_size_[i] = initial_count_[i];
+    list_begin_[i] = 0;  // no kPoolBit: the initial list
+    list_size_[i] = initial_.count[i];
   }
-  list_live_ = list_size_;
-  list_live_.reserve(cap);
-  cost_live_ = list_size_;
-  cost_live_.reserve(cap);
+  list_live_.assign(list_size_.begin(), list_size_.end());
   rev_head_.assign(n0_, kNone);
 
   // Initial costs (parallel: each depends on its own neighborhood only).
@@ -507,7 +535,7 @@ void Simplifier::run() {
       for (size_t i = size_t(n0_) * w / workers, e = size_t(n0_) * (w + 1) / workers; i < e; ++i) {
         m.clear();
         m.push_back(static_cast<uint32_t>(i));
-        m.insert(m.end(), lists_.begin() + initial_begin_[i], lists_.begin() + initial_begin_[i] + initial_count_[i]);
+        initial_.forEach(static_cast<uint32_t>(i), [&](uint32_t j) { m.push_back(j); });
         MemberView v = base;
         v.members = m.data();
         v.count = m.size();
@@ -551,11 +579,11 @@ void Simplifier::run() {
         ++st_.stale_pops;
         continue;
       }
-      if (cfg_.refresh_stale_costs && cfg_.order == CollapseOrder::Cost && cost_live_[i] != list_live_[i]) {
+      if (cfg_.refresh_stale_costs && cfg_.order == CollapseOrder::Cost && (alive_[i] & kCostStale)) {
         // Lazy re-cost: the neighborhood lost members since it was costed; collapse it only if
         // it is still the cheapest.
         gatherLive(members_, i);
-        cost_live_[i] = list_live_[i];
+        alive_[i] = kAlive;
         const float cnow = costOf(members_);
         if (cnow > top.key) {
           ++st_.cost_refreshes;
@@ -565,8 +593,7 @@ void Simplifier::run() {
       }
       if (top.key == 0.f && cfg_.order == CollapseOrder::Cost) {
         bool has_rep = i >= n0_;
-        const uint32_t* l = listOf(i);
-        for (uint32_t k = 0; k < list_size_[i] && !has_rep; ++k) has_rep = alive_[l[k]] && l[k] >= n0_;
+        forEachListed(i, [&](uint32_t j) { has_rep = has_rep || (alive_[j] && j >= n0_); });
         if (has_rep) ++st_.zero_cost_remerges;
       }
       collapse(i);
@@ -594,7 +621,7 @@ void Simplifier::run() {
     if (!requeued) break;
   }
   notePeak();
-  for (uint32_t n = 0; n < out_.nodeCount(); ++n) st_.roots += alive_[n];
+  for (uint32_t n = 0; n < out_.nodeCount(); ++n) st_.roots += alive_[n] != 0;
   st_.seconds_collapse = secondsSince(t2);
   st_.cpu_seconds_collapse = cpuNow() - c2;
   st_.hierarchy_bytes = bytesOf(out_.surfels.positions) + bytesOf(out_.surfels.normals) +
@@ -611,7 +638,16 @@ void simplify(SurfelHierarchy& out, const SurfelCloud& input, const SimplifyConf
   SimplifyStats local;
   SimplifyStats& st = stats ? *stats : local;
   st = SimplifyStats{};
-  Simplifier(out, input, config, context, st).run();
+  Simplifier(out, &input, nullptr, config, context, st).run();
+}
+
+void simplify(SurfelHierarchy& out, SurfelCloud&& input, const SimplifyConfig& config, const Context* context,
+              SimplifyStats* stats) {
+  assert(config.alpha >= 0.f && config.alpha <= 1.f);
+  SimplifyStats local;
+  SimplifyStats& st = stats ? *stats : local;
+  st = SimplifyStats{};
+  Simplifier(out, nullptr, &input, config, context, st).run();
 }
 
 }  // namespace fas

@@ -251,3 +251,45 @@ TEST_CASE("simplify: degenerate inputs", "[simplify][hierarchy]") {
     REQUIRE(st.stale_pops == 0);
   }
 }
+
+TEST_CASE("simplify: taking the input over, and forests larger than the first reservation", "[simplify][hierarchy]") {
+  SECTION("a moved-in input gives the same forest as a copied one") {
+    const SurfelCloud s = test::makeTorus(60, 30, 1.f, 0.3f);
+    SurfelHierarchy copied, moved;
+    simplify(copied, s, defaultSimplifyConfig());
+    SurfelCloud taken = s;
+    simplify(moved, std::move(taken), defaultSimplifyConfig());
+    REQUIRE(taken.size() == 0);
+    checkForest(moved, s);
+    REQUIRE(moved.surfels.positions == copied.surfels.positions);
+    REQUIRE(moved.surfels.normals == copied.surfels.normals);
+    REQUIRE(moved.surfels.radii == copied.surfels.radii);
+    REQUIRE(moved.surfels.colors == copied.surfels.colors);
+    REQUIRE(moved.parent == copied.parent);
+    REQUIRE(moved.error == copied.error);
+    REQUIRE(moved.children == copied.children);
+    REQUIRE(moved.child_offset == copied.child_offset);
+  }
+  SECTION("isolated pairs make a forest of 1.5 N nodes: the per-node arrays grow in steps") {
+    // The simplifier reserves 7/6 N nodes first; 1000 pairs need 1.5 N and three growth steps.
+    SurfelCloud s;
+    for (int i = 0; i < 1000; ++i) {
+      const float x = 10.f * float(i % 40), y = 10.f * float(i / 40);
+      test::pushSurfel(s, x, y, 0.f, 0.f, 0.f, 1.f, 1.f);
+      test::pushSurfel(s, x + 1.f, y, 0.f, 0.f, 0.f, 1.f, 1.f);
+    }
+    for (const bool take : {false, true}) {
+      SurfelHierarchy h;
+      SimplifyStats st;
+      SurfelCloud input = s;
+      if (take)
+        simplify(h, std::move(input), defaultSimplifyConfig(), nullptr, &st);
+      else
+        simplify(h, input, defaultSimplifyConfig(), nullptr, &st);
+      REQUIRE(h.nodeCount() == 3000);
+      REQUIRE(st.roots == 1000);
+      checkForest(h, s);
+      for (uint32_t n = h.leaf_count; n < h.nodeCount(); ++n) REQUIRE(h.childCount(n) == 2);
+    }
+  }
+}

@@ -28,7 +28,9 @@ class SpatialHash {
   // simultaneously inserted ids.
   void init(uint32_t capacity_ids, float base_cell, size_t bucket_count_hint);
 
-  // Ids may exceed the initial capacity: the per-id arrays grow (amortized).
+  // Ids may exceed the initial capacity: the per-id arrays grow (amortized), or exactly to
+  // reserveIds().
+  void reserveIds(uint32_t capacity_ids);
   void insert(uint32_t id, const float* positions, const float* radii);
   void erase(uint32_t id, const float* positions);
 

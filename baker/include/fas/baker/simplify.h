@@ -90,5 +90,9 @@ struct SimplifyStats {
 // `input` must have unit normals and radii > 0. context: progress "simplify"; may be null.
 void simplify(SurfelHierarchy& out, const SurfelCloud& input, const SimplifyConfig& config,
               const Context* context = nullptr, SimplifyStats* stats = nullptr);
+// The same, taking the input's arrays over as the hierarchy's leaves instead of copying them
+// (no second copy of the input at the peak; `input` is left empty). Identical output.
+void simplify(SurfelHierarchy& out, SurfelCloud&& input, const SimplifyConfig& config,
+              const Context* context = nullptr, SimplifyStats* stats = nullptr);
 
 }  // namespace fas
