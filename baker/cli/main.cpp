@@ -12,6 +12,7 @@
 #include <exception>
 #include <new>
 #include <string>
+#include <utility>
 
 #include "args.h"
 #include "fas/baker/bake.h"
@@ -149,8 +150,7 @@ int run(int argc, char** argv) {
 
   fas::BakedAsset asset;
   fas::BakeStats stats;
-  fas::bake(asset, stats, model, args.config, &context);
-  model = fas::InputModel{};
+  fas::bake(asset, stats, std::move(model), args.config, &context);  // frees the model after surfelize
   if (asset.leaf_count == 0) {
     progress.finish();
     return error(kExitInput, args.input + ": no surfels (every triangle is degenerate)");
@@ -181,7 +181,7 @@ int run(int argc, char** argv) {
   }
   if (!args.quiet) {
     uint64_t bytes = 0;
-    for (const auto& f : files) bytes += f.bytes.size();
+    for (const auto& f : files) bytes += f.size();
     std::string counts;
     for (const auto& l : asset.levels) counts += (counts.empty() ? "" : ", ") + std::to_string(l.nodes.size());
     std::fprintf(stderr, "fas-bake: wrote %s: %zu levels (%s surfels), %llu bytes, %.1f s\n", args.output.c_str(),

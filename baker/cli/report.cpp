@@ -144,8 +144,8 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   Json out = Json::array();
   uint64_t total = 0;
   for (const auto& f : files) {
-    out.push_back({{"path", f.path}, {"bytes", f.bytes.size()}});
-    total += f.bytes.size();
+    out.push_back({{"path", f.path}, {"bytes", f.size()}});
+    total += f.size();
   }
   j["output"] = {{"files", out}, {"total_bytes", total}};
   return dump(j);

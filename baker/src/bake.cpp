@@ -223,8 +223,11 @@ BakeConfig defaultBakeConfig() {
   return c;
 }
 
-void bake(BakedAsset& out, BakeStats& stats, const InputModel& model, const BakeConfig& config,
-          const Context* context) {
+namespace {
+
+// `release`: the model itself when the caller handed it over, freed after surfelize.
+void bakeImpl(BakedAsset& out, BakeStats& stats, const InputModel& model, InputModel* release,
+              const BakeConfig& config, const Context* context) {
   using Clock = std::chrono::steady_clock;
   auto seconds = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
   stats = BakeStats{};
@@ -236,6 +239,7 @@ void bake(BakedAsset& out, BakeStats& stats, const InputModel& model, const Bake
   const auto t0 = Clock::now();
   SurfelCloud cloud;
   surfelize(cloud, stats.surfelize, model, surfelize_options, context);
+  if (release) *release = InputModel{};
   const auto t1 = Clock::now();
   SurfelHierarchy hierarchy;
   simplify(hierarchy, std::move(cloud), simplify_config, context, &stats.simplify);  // the leaves
@@ -248,6 +252,17 @@ void bake(BakedAsset& out, BakeStats& stats, const InputModel& model, const Bake
   stats.seconds_simplify = seconds(t1, t2);
   stats.seconds_levels = seconds(t2, t3);
   stats.hierarchy_nodes = hierarchy.nodeCount();
+}
+
+}  // namespace
+
+void bake(BakedAsset& out, BakeStats& stats, const InputModel& model, const BakeConfig& config,
+          const Context* context) {
+  bakeImpl(out, stats, model, nullptr, config, context);
+}
+
+void bake(BakedAsset& out, BakeStats& stats, InputModel&& model, const BakeConfig& config, const Context* context) {
+  bakeImpl(out, stats, model, &model, config, context);
 }
 
 void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const std::vector<double>& ratios) {

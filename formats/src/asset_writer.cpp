@@ -328,26 +328,37 @@ void buildGltf(std::string& out_json, std::vector<uint8_t>& out_bin, const Baked
   out_bin = std::move(b.bin);
 }
 
-void writeGlbToMemory(std::vector<uint8_t>& out, const BakedAsset& asset, const AssetWriteOptions& options) {
+namespace {
+
+// A GLB as two parts: `head` (header, JSON chunk, BIN chunk header) and `bin` (the BIN chunk's
+// payload, padded), so that a file writer need not copy the buffer behind the header.
+void buildGlbParts(std::vector<uint8_t>& head, std::vector<uint8_t>& bin, const BakedAsset& asset,
+                   const AssetWriteOptions& options) {
   std::string json;
-  std::vector<uint8_t> bin;
   buildGltf(json, bin, asset, options, "");
   json.resize((json.size() + 3) & ~size_t(3), ' ');
   bin.resize((bin.size() + 3) & ~size_t(3), 0);
   const uint32_t total = uint32_t(12 + 8 + json.size() + 8 + bin.size());
-  out.clear();
-  out.reserve(total);
+  head.clear();
+  head.reserve(12 + 8 + json.size() + 8);
   auto u32 = [&](uint32_t v) {
-    for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));
+    for (int i = 0; i < 4; ++i) head.push_back(uint8_t(v >> (8 * i)));
   };
   u32(0x46546C67u);  // "glTF"
   u32(2);
   u32(total);
   u32(uint32_t(json.size()));
   u32(0x4E4F534Au);  // "JSON"
-  out.insert(out.end(), json.begin(), json.end());
+  head.insert(head.end(), json.begin(), json.end());
   u32(uint32_t(bin.size()));
   u32(0x004E4942u);  // "BIN\0"
+}
+
+}  // namespace
+
+void writeGlbToMemory(std::vector<uint8_t>& out, const BakedAsset& asset, const AssetWriteOptions& options) {
+  std::vector<uint8_t> bin;
+  buildGlbParts(out, bin, asset, options);
   out.insert(out.end(), bin.begin(), bin.end());
 }
 
@@ -391,7 +402,7 @@ bool buildAssetFiles(std::vector<OutputFile>& out, const BakedAsset& asset, cons
   const std::string ext = fileExtension(path);
   if (ext == ".glb") {
     out.push_back({path, {}});
-    writeGlbToMemory(out.back().bytes, asset, options);
+    buildGlbParts(out.back().bytes, out.back().tail, asset, options);
   } else if (ext == ".gltf") {
     const std::string bin_path = stem(path) + ".bin";
     std::string json;

@@ -62,8 +62,9 @@ bool writeFilesAtomic(const std::vector<OutputFile>& files, std::string& error) 
       return false;
     }
     temps.push_back(temp);
-    const size_t put = file.bytes.empty() ? 0 : std::fwrite(file.bytes.data(), 1, file.bytes.size(), f);
-    const bool ok = put == file.bytes.size() && std::fflush(f) == 0;
+    const size_t put = (file.bytes.empty() ? 0 : std::fwrite(file.bytes.data(), 1, file.bytes.size(), f)) +
+                       (file.tail.empty() ? 0 : std::fwrite(file.tail.data(), 1, file.tail.size(), f));
+    const bool ok = put == file.size() && std::fflush(f) == 0;
     if (std::fclose(f) != 0 || !ok) {
       error = file.path + ": write failed (" + std::strerror(errno) + ")";
       cleanup();
@@ -83,7 +84,8 @@ bool writeFilesAtomic(const std::vector<OutputFile>& files, std::string& error) 
 }
 
 bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string& error) {
-  OutputFile file{path, {}};
+  OutputFile file;
+  file.path = path;
   file.bytes.assign(static_cast<const uint8_t*>(data), static_cast<const uint8_t*>(data) + size);
   return writeFilesAtomic({file}, error);
 }

@@ -255,3 +255,39 @@ TEST_CASE("buildBakedAsset") {
     for (size_t l = 0; l < a.levels.size(); ++l) REQUIRE(b.levels[l].nodes == a.levels[l].nodes);
   }
 }
+
+TEST_CASE("bake") {
+  // A 20 x 20 grid of quads with a color ramp: 800 triangles, 3200 surfels.
+  fas::InputModel model;
+  const int n = 21;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      model.positions.insert(model.positions.end(), {float(x), float(y), 0.1f * float((x * y) % 3)});
+      model.colors.insert(model.colors.end(), {float(x) / (n - 1), float(y) / (n - 1), 0.5f});
+    }
+  for (int y = 0; y + 1 < n; ++y)
+    for (int x = 0; x + 1 < n; ++x) {
+      const uint32_t a = uint32_t(y * n + x), b = a + 1, c = a + uint32_t(n), d = c + 1;
+      model.triangles.insert(model.triangles.end(), {a, b, d, a, d, c});
+    }
+  const fas::BakeConfig config = fas::defaultBakeConfig();
+  SECTION("a model handed over gives the same asset, and is released after surfelize") {
+    fas::BakedAsset kept, handed;
+    fas::BakeStats kept_stats, handed_stats;
+    fas::bake(kept, kept_stats, model, config);
+    fas::InputModel copy = model;
+    fas::bake(handed, handed_stats, std::move(copy), config);
+    REQUIRE(copy.positions.empty());
+    REQUIRE(copy.triangles.empty());
+    REQUIRE(kept.leaf_count == 3200);
+    REQUIRE(handed.leaf_count == kept.leaf_count);
+    REQUIRE(handed.pool.positions == kept.pool.positions);
+    REQUIRE(handed.pool.colors == kept.pool.colors);
+    REQUIRE(handed.parent == kept.parent);
+    REQUIRE(handed.error == kept.error);
+    REQUIRE(handed.bounds == kept.bounds);
+    REQUIRE(handed.levels.size() == kept.levels.size());
+    for (size_t l = 0; l < kept.levels.size(); ++l) REQUIRE(handed.levels[l].nodes == kept.levels[l].nodes);
+    REQUIRE(handed_stats.hierarchy_nodes == kept_stats.hierarchy_nodes);
+  }
+}

@@ -144,6 +144,12 @@ TEST_CASE("buildAssetFiles") {
   SECTION("a .glb output is one file") {
     REQUIRE(fas::buildAssetFiles(files, a, "model.GLB", {}, error));
     REQUIRE(files.size() == 1);
+    // Written as header + BIN payload (no copy of the buffer): together, the whole GLB.
+    std::vector<uint8_t> glb, whole = files[0].bytes;
+    whole.insert(whole.end(), files[0].tail.begin(), files[0].tail.end());
+    fas::writeGlbToMemory(glb, a, {});
+    REQUIRE(whole == glb);
+    REQUIRE(files[0].size() == glb.size());
   }
   SECTION("a .ply output is one surfel PLY per level, finest first") {
     REQUIRE(fas::buildAssetFiles(files, a, "dir/model.ply", {}, error));

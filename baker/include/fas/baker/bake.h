@@ -119,6 +119,10 @@ struct BakeStats {
 // Deterministic for any config.threads.
 void bake(BakedAsset& out, BakeStats& stats, const InputModel& model, const BakeConfig& config,
           const Context* context = nullptr);
+// The same, releasing the model once it is surfelized (it is not needed by the simplifier, whose
+// peak it would otherwise add to: 40 B and more per point of a point cloud). `model` is left empty.
+void bake(BakedAsset& out, BakeStats& stats, InputModel&& model, const BakeConfig& config,
+          const Context* context = nullptr);
 
 // Bounding sphere of all the disks of a surfel set (center: bounding-box center), as
 // (x, y, z, radius). Used for the screen-coverage reference. Zero sphere for an empty set.

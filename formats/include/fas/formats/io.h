@@ -16,6 +16,10 @@ bool readFileBytes(const std::string& path, std::vector<uint8_t>& out, std::stri
 struct OutputFile {
   std::string path;
   std::vector<uint8_t> bytes;
+  // Written after `bytes`: a large buffer (a GLB's BIN chunk) follows its header without
+  // being copied behind it first.
+  std::vector<uint8_t> tail = {};
+  size_t size() const { return bytes.size() + tail.size(); }
 };
 
 // Writes every file to a temporary name beside its target, then renames them all into place,
