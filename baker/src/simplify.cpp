@@ -28,6 +28,7 @@
 #include <cstring>
 #include <limits>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "fas/baker/neighbors.h"
