@@ -101,6 +101,7 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   o["order"] = c.simplify.order == CollapseOrder::Cost ? "fas" : "random";
   o["seed"] = c.simplify.seed;
   o["cost"] = c.simplify.cost == CostVariant::Robust ? "robust" : "literal";
+  o["coverage_guard_deg"] = c.simplify.coverage_guard_deg;
   o["threads"] = c.threads;
   o["compress"] = c.compress;
   o["error_tolerance_px"] = c.levels.error_tolerance_px;

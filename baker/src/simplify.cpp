@@ -21,12 +21,14 @@
 #include "fas/baker/simplify.h"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <chrono>
 #include <ctime>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numbers>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -44,6 +46,7 @@ SimplifyConfig literalSimplifyConfig() {
   c.cost = CostVariant::Literal;
   c.literal_radius = true;
   c.refresh_stale_costs = false;
+  c.coverage_guard_deg = 0.f;
   return c;
 }
 
@@ -55,13 +58,21 @@ using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 double cpuNow() { return double(std::clock()) / CLOCKS_PER_SEC; }
 
+// rank: the bits of the key (a float >= 0, whose bits order as the values do) with bit 31 set
+// for an entry the coverage guard put back, so that it follows every other one.
+constexpr uint32_t kDeferredRank = 0x80000000u;
 struct HeapEntry {
-  float key;
+  uint32_t rank;
   uint32_t node;
+  float key() const { return std::bit_cast<float>(rank & ~kDeferredRank); }
 };
 // Cheapest first, ties by lower node index.
 inline bool heapBefore(const HeapEntry& a, const HeapEntry& b) {
-  return a.key != b.key ? a.key < b.key : a.node < b.node;
+  return a.rank != b.rank ? a.rank < b.rank : a.node < b.node;
+}
+inline uint32_t rankOf(float key, bool deferred) {
+  if (!(key > 0.f)) key = 0.f;  // -0 (and NaN) as +0: the bit order needs a clear sign bit
+  return std::bit_cast<uint32_t>(key) | (deferred ? kDeferredRank : 0u);
 }
 
 // std::nextafter(v, +inf), inline (the library call showed in the collapse profile); the
@@ -112,6 +123,10 @@ class Simplifier {
   // Indexed binary heap: one entry per queued node (heap_pos_), so removed and re-costed
   // neighborhoods are taken out or moved in place instead of leaving stale entries behind.
   void push(uint32_t node, float cost);
+  // The coverage guard's test: would collapsing i's live members (in members_) exceed the cone?
+  bool exceedsGuard(uint32_t i);
+  RepresentativeOptions representativeOptions() const;
+  float coneOf(const float* normal) const;
   void heapRemove(uint32_t node);
   void siftUp(size_t k);
   void siftDown(size_t k);
@@ -139,14 +154,20 @@ class Simplifier {
   SimplifyStats& st_;
 
   uint32_t n0_ = 0;           // input count
+  bool guard_ = false;        // coverage guard on (Cost order, coverage_guard_deg > 0)
+  float guard_cone_ = 0.f;    // its limit in radians
   size_t node_capacity_ = 0;  // what every per-node array is reserved for
   float color_norm_ = 0.f;
   bool has_color_ = true;
 
   std::vector<float> lab_;    // OKLab color per node (empty when !has_color)
+  // Per node: the largest angle (radians, float-rounded up) between its normal and any
+  // descendant's, bounded as max over children (angle to the child + the child's cone).
+  std::vector<float> cone_;
   // Per node: kAlive, plus kCostStale once the list lost a live member after its cost in the
-  // heap was computed (the lazy re-cost's trigger); 0 for a removed node.
-  static constexpr uint8_t kAlive = 1, kCostStale = 2;
+  // heap was computed (the lazy re-cost's trigger), plus kDeferred; 0 for a removed node.
+  // kDeferred: put back by the coverage guard since its list last changed.
+  static constexpr uint8_t kAlive = 1, kCostStale = 2, kDeferred = 4;
   std::vector<uint8_t> alive_;
   std::vector<uint32_t> heap_pos_;    // per node: index in heap_, kNone when not queued
   std::vector<uint32_t> mark_;        // per node: stamp of the collapse that touches it
@@ -167,6 +188,11 @@ class Simplifier {
 
   std::vector<uint32_t> members_, cost_members_, list_, rebuild_;
   std::vector<std::pair<uint64_t, uint32_t>> compact_order_;  // (pool offset, node), compaction only
+  struct Pending {  // a representative computed for the guard's test, for collapse(node)
+    uint32_t node = kNone;
+    float p[3], nrm[3], r, c[3];
+    RepresentativeInfo info;
+  } pending_;
 };
 
 float Simplifier::costOf(const std::vector<uint32_t>& members) const {
@@ -246,7 +272,7 @@ void Simplifier::siftDown(size_t k) {
 }
 
 void Simplifier::push(uint32_t node, float cost) {
-  const HeapEntry e{keyFor(node, cost), node};
+  const HeapEntry e{rankOf(keyFor(node, cost), (alive_[node] & kDeferred) != 0), node};
   const uint32_t k = heap_pos_[node];
   if (k == kNone) {
     heap_.push_back(e);
@@ -257,6 +283,38 @@ void Simplifier::push(uint32_t node, float cost) {
     siftUp(k);
     siftDown(heap_pos_[node]);
   }
+}
+
+float Simplifier::coneOf(const float* normal) const {
+  float cone = 0.f;
+  const float* normals = out_.surfels.normals.data();
+  for (uint32_t m : members_) {
+    const float* q = normals + 3 * size_t(m);
+    const float dot = std::clamp(q[0] * normal[0] + q[1] * normal[1] + q[2] * normal[2], -1.f, 1.f);
+    cone = std::max(cone, nextUp(std::acos(dot) + cone_[m]));
+  }
+  return cone;
+}
+
+RepresentativeOptions Simplifier::representativeOptions() const {
+  RepresentativeOptions ropt;
+  ropt.literal_radius = cfg_.literal_radius;
+  ropt.visibility_color = cfg_.visibility_color && has_color_;
+  ropt.seed = cfg_.seed;
+  return ropt;
+}
+
+bool Simplifier::exceedsGuard(uint32_t i) {
+  // The representative collapse(i) would make now (same members, same step: the same bits),
+  // kept for it when the guard lets it through.
+  gatherLive(members_, i);
+  Pending& r = pending_;
+  r.info = RepresentativeInfo{};
+  computeRepresentative(r.p, r.nrm, &r.r, r.c, &r.info, arrays(), members_.data(), members_.size(),
+                        representativeOptions(), out_.nodeCount() - n0_ + 1);
+  const bool exceeds = coneOf(r.nrm) > guard_cone_;
+  r.node = exceeds ? kNone : i;
+  return exceeds;
 }
 
 void Simplifier::heapRemove(uint32_t node) {
@@ -315,6 +373,7 @@ void Simplifier::reserveNodes(size_t capacity) {
   out_.child_offset.reserve(capacity + 1);
   out_.children.reserve(capacity);
   if (has_color_) lab_.reserve(3 * capacity);
+  cone_.reserve(capacity);
   alive_.reserve(capacity);
   heap_pos_.reserve(capacity);
   mark_.reserve(capacity);
@@ -326,7 +385,7 @@ void Simplifier::reserveNodes(size_t capacity) {
 }
 
 void Simplifier::notePeak() {
-  size_t b = bytesOf(lab_) + bytesOf(alive_) + bytesOf(heap_pos_) + bytesOf(mark_) + bytesOf(list_begin_) +
+  size_t b = bytesOf(lab_) + bytesOf(cone_) + bytesOf(alive_) + bytesOf(heap_pos_) + bytesOf(mark_) + bytesOf(list_begin_) +
              bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(initial_.begin) + bytesOf(initial_.count) +
              bytesOf(initial_.bytes) + bytesOf(pool_) + peak_extra_ + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
              grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(rebuild_);
@@ -351,11 +410,17 @@ void Simplifier::collapse(uint32_t i) {
 
   float p[3], nrm[3], r, c[3];
   RepresentativeInfo info;
-  RepresentativeOptions ropt;
-  ropt.literal_radius = cfg_.literal_radius;
-  ropt.visibility_color = cfg_.visibility_color && has_color_;
-  ropt.seed = cfg_.seed;
-  computeRepresentative(p, nrm, &r, c, &info, arrays(), members_.data(), members_.size(), ropt, step);
+  if (pending_.node == i) {  // computed by the coverage guard's test just before
+    std::memcpy(p, pending_.p, sizeof p);
+    std::memcpy(nrm, pending_.nrm, sizeof nrm);
+    std::memcpy(c, pending_.c, sizeof c);
+    r = pending_.r;
+    info = pending_.info;
+    pending_.node = kNone;
+  } else {
+    computeRepresentative(p, nrm, &r, c, &info, arrays(), members_.data(), members_.size(), representativeOptions(),
+                          step);
+  }
   if (info.degenerate_fit) ++st_.degenerate_fits;
   st_.eq9_samples += info.eq9_samples;
   st_.eq9_hits += info.eq9_hits;
@@ -379,6 +444,7 @@ void Simplifier::collapse(uint32_t i) {
   }
   out_.parent.push_back(kNoParent);
   out_.error.push_back(err);
+  cone_.push_back(coneOf(nrm));
   for (uint32_t m : members_) {
     out_.parent[m] = s;
     out_.children.push_back(m);
@@ -462,6 +528,8 @@ void Simplifier::run() {
   n0_ = static_cast<uint32_t>(input.size());
   assert(input.size() < kNoParent / 2);
   has_color_ = input.has_color;
+  guard_ = cfg_.order == CollapseOrder::Cost && cfg_.coverage_guard_deg > 0.f;
+  guard_cone_ = cfg_.coverage_guard_deg * float(std::numbers::pi / 180.0);
   // Every collapse removes >= 2 live surfels and adds 1, so there are at most 2N - 1 nodes. The
   // forests of the real models have 1.05-1.15 N nodes (meshes and dense scans; a collapse
   // replaces 4-10) and up to 1.7 N (the sven scan: 2-3 per collapse). Reserve 7/6 N and grow
@@ -495,6 +563,7 @@ void Simplifier::run() {
   reserveNodes(cap);
   out_.parent.assign(n0_, kNoParent);
   out_.error.assign(n0_, 0.f);
+  cone_.assign(n0_, 0.f);
   out_.child_offset.assign(size_t(n0_) + 1, 0);
 
   if (has_color_) {
@@ -556,7 +625,7 @@ void Simplifier::run() {
   for (uint32_t i = 0; i < n0_; ++i)
     if (list_size_[i] > 0) {
       heap_pos_[i] = static_cast<uint32_t>(heap_.size());
-      heap_.push_back({keyFor(i, cost0[i]), i});
+      heap_.push_back({rankOf(keyFor(i, cost0[i]), false), i});
     }
   for (size_t k = heap_.size() / 2; k-- > 0;) siftDown(k);
   std::vector<float>().swap(cost0);
@@ -586,13 +655,21 @@ void Simplifier::run() {
         gatherLive(members_, i);
         alive_[i] = kAlive;
         const float cnow = costOf(members_);
-        if (cnow > top.key) {
+        if (cnow > top.key()) {
           ++st_.cost_refreshes;
           push(i, cnow);
           continue;
         }
       }
-      if (top.key == 0.f && cfg_.order == CollapseOrder::Cost) {
+      if (guard_ && !(alive_[i] & kDeferred) && exceedsGuard(i)) {
+        // Coverage guard: behind every neighborhood that stays within the cone; it comes back
+        // when none is left, or earlier at its new cost if its list changes (which clears the flag).
+        ++st_.guard_deferrals;
+        alive_[i] |= kDeferred;
+        push(i, top.key());
+        continue;
+      }
+      if (top.key() == 0.f && cfg_.order == CollapseOrder::Cost) {
         bool has_rep = i >= n0_;
         forEachListed(i, [&](uint32_t j) { has_rep = has_rep || (alive_[j] && j >= n0_); });
         if (has_rep) ++st_.zero_cost_remerges;

@@ -4,8 +4,10 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include "common/synthetic.h"
 #include "fas/baker/cut.h"
@@ -76,6 +78,23 @@ SurfelCloud stripedCube() {
     s.colors[3 * i + 2] = band ? 0.1f : 0.7f;
   }
   return s;
+}
+
+// The largest angle (degrees) between node n's normal and the normal of any leaf under it.
+double leafConeDeg(const SurfelHierarchy& h, uint32_t n) {
+  const float* a = h.surfels.normals.data() + 3 * size_t(n);
+  double worst = 0;
+  std::vector<uint32_t> stack{n};
+  while (!stack.empty()) {
+    const uint32_t x = stack.back();
+    stack.pop_back();
+    for (uint32_t e = h.child_offset[x]; e < h.child_offset[x + 1]; ++e) stack.push_back(h.children[e]);
+    if (x >= h.leaf_count) continue;
+    const float* b = h.surfels.normals.data() + 3 * size_t(x);
+    const double dot = std::clamp(double(a[0]) * b[0] + double(a[1]) * b[1] + double(a[2]) * b[2], -1.0, 1.0);
+    worst = std::max(worst, std::acos(dot) * 180.0 / 3.14159265358979);
+  }
+  return worst;
 }
 
 bool bitIdentical(const SurfelHierarchy& a, const SurfelHierarchy& b) {
@@ -160,6 +179,32 @@ TEST_CASE("simplify", "[simplify]") {
       INFO("ratio " << ratio << " coverage " << e.coverage);
       REQUIRE(e.coverage >= 0.995);
     }
+  }
+  SECTION("the coverage guard keeps every disk within 60 degrees of its leaves while it can") {
+    // A cube: merging across a crease makes a disk whose normal is 45 degrees or more off the
+    // faces' on both sides; corners, more. With the guard such merges wait until no other is left.
+    const SurfelCloud cube = test::makeCube(20, 1.f);
+    SimplifyConfig on = cfgWith(CollapseOrder::Cost), off = on;
+    off.coverage_guard_deg = 0.f;
+    SimplifyStats st_on, st_off;
+    const SurfelHierarchy h_on = run(cube, on, &st_on), h_off = run(cube, off, &st_off);
+    REQUIRE(st_on.guard_deferrals > 0);
+    REQUIRE(st_off.guard_deferrals == 0);
+    auto worstInCut = [](const SurfelHierarchy& h, double ratio) {
+      std::vector<uint32_t> cut;
+      cutAfterCollapses(cut, h, collapsesForCount(h, size_t(std::lround(ratio * h.leaf_count))));
+      double worst = 0;
+      for (uint32_t n : cut) worst = std::max(worst, leafConeDeg(h, n));
+      return worst;
+    };
+    for (const double ratio : {0.2, 0.1, 0.05, 0.02}) {
+      INFO("ratio " << ratio << ": worst cone with the guard " << worstInCut(h_on, ratio) << ", without "
+                    << worstInCut(h_off, ratio));
+      REQUIRE(worstInCut(h_on, ratio) <= 60.0);
+    }
+    REQUIRE(worstInCut(h_off, 0.02) > 60.0);  // without it a crease is merged before 2%
+    // Off is the paper's order (Literal turns it off too).
+    REQUIRE(literalSimplifyConfig().coverage_guard_deg == 0.f);
   }
   SECTION("two runs give bit-identical hierarchies, for any thread count") {
     const SurfelCloud s = stripedCube();

@@ -49,6 +49,13 @@ struct SimplifyConfig {
   // over its live members and re-queued if it became dearer (a lazy check, as in edge-collapse
   // simplifiers); false: collapse at the stale cost, as the paper does.
   bool refresh_stale_costs = true;
+  // [Limit] degrees, >= 0. Coverage guard (not in the paper; docs/algorithm.md "Coverage
+  // guard"): a popped neighborhood whose representative's normal would differ from a
+  // descendant's by more than this (the node's normal cone, accumulated up the forest) is put
+  // back behind every neighborhood that stays within it, and collapsed only when none is left.
+  // Such a disk cannot cover the surface it replaces (a sample whose normal is off by more than
+  // 60 degrees is not covered, docs/metrics.md). 0 = off (the paper's order; Literal).
+  float coverage_guard_deg = 60.f;
   // [Limit] bool. true (default): representative color by Eq. 9; false: area-weighted mean.
   bool visibility_color = true;
   // [Limit] >= 0. Worker threads for the neighbor search and the initial costs; 0 = hardware
@@ -70,6 +77,7 @@ struct SimplifyStats {
   uint64_t collapses = 0;
   uint64_t stale_pops = 0;             // popped entries that were not collapsible (0: the heap is indexed)
   uint64_t cost_refreshes = 0;         // re-queued after a re-cost (refresh_stale_costs)
+  uint64_t guard_deferrals = 0;        // put back by the coverage guard (coverage_guard_deg)
   uint64_t collapses_with_virtual = 0; // collapsed neighborhoods that still listed virtual members
   uint64_t removed_members = 0;        // live surfels replaced, over all collapses
   uint64_t virtual_rebuilds = 0;       // B_k rebuilt because all its members became virtual
