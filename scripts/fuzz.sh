@@ -153,7 +153,10 @@ fuzz_one() {
     grep -aE "ERROR|SUMMARY|invariant|Test unit written" "$log" | tail -6
     return 1
   done
-  local crashes units
+  local crashes units f
+  # libFuzzer writes slow-unit-* for a unit that ran over 10 s of wall time and did not time out:
+  # with -timeout=1 only a process stopped or starved of CPU does that. Set aside, like timeouts.
+  for f in "$art"/slow-unit-*; do [ -f "$f" ] && mv "$f" "$state/unconfirmed/$t/"; done
   crashes=$(find "$art" -type f | wc -l)
   units=$(find "$corpus" -type f | wc -l)
   printf 'fuzz %-9s %12s execs this run, %12s in total (%s), corpus %6s files (%s), %s crash/hang artifacts, %s unconfirmed timeouts\n' \
