@@ -22,6 +22,8 @@ const char* bakeUsage() {
          "  --ratios R1,R2,..  explicit level ratios in (0, 1], strictly decreasing (overrides --levels)\n"
          "  --alpha A          geometry (1) versus color (0) fidelity, 0..1 (default 0.5)\n"
          "  --order fas|random collapse order: feature-adaptive cost (default) or seeded random\n"
+         "  --coverage-guard D merge across more than D degrees of normal only when nothing else is\n"
+         "                     left, 0..180, 0 = off as in the paper (default 60)\n"
          "  --seed S           seed of the random choices, an unsigned integer (default 1)\n"
          "  --threads T        worker threads, 0 = all cores (default 0); output does not depend on it\n"
          "  --compress         EXT_meshopt_compression + KHR_mesh_quantization (glTF outputs)\n"
@@ -123,6 +125,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       }
     }
     const bool takes_value = name == "--levels" || name == "--ratios" || name == "--alpha" || name == "--order" ||
+                             name == "--coverage-guard" ||
                              name == "--seed" || name == "--threads" || name == "--texture" || name == "--report";
     const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
                          name == "--info" || name == "-h" || name == "--help" || name == "--version";
@@ -159,6 +162,11 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       if (!parseDouble(value, v) || v < 0.0 || v > 1.0)
         return fail("--alpha: expected a number from 0 to 1, got " + quoted(value));
       a.config.simplify.alpha = float(v);
+    } else if (name == "--coverage-guard") {
+      double v = 0;
+      if (!parseDouble(value, v) || v < 0.0 || v > 180.0)
+        return fail("--coverage-guard: expected degrees from 0 to 180, got " + quoted(value));
+      a.config.simplify.coverage_guard_deg = float(v);
     } else if (name == "--order") {
       if (value == "fas") a.config.simplify.order = CollapseOrder::Cost;
       else if (value == "random") a.config.simplify.order = CollapseOrder::Random;

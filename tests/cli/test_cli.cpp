@@ -252,6 +252,7 @@ TEST_CASE("fas-bake bakes real models") {
     REQUIRE(j["surfelize"]["color_source"] == "vertex");
     REQUIRE(j["input"]["vertices"] == 45428);
     REQUIRE(j["peak_memory_bytes"].get<uint64_t>() > 0);
+    REQUIRE(j["options"]["coverage_guard_deg"] == 60.0);
     uint64_t total = 0;
     for (const auto& f : j["output"]["files"]) {
       struct stat st;
@@ -269,6 +270,12 @@ TEST_CASE("fas-bake bakes real models") {
     REQUIRE(a.size() > 1000);
     REQUIRE(a == slurp(dir + "/b.glb"));
     REQUIRE(a == slurp(dir + "/c.glb"));
+  }
+  SECTION("--coverage-guard 0 is the paper's order: a different forest, reported as such") {
+    REQUIRE(runBake({"-q", sven, dir + "/guarded.glb"}, dir).code == 0);
+    REQUIRE(runBake({"-q", "--coverage-guard", "0", sven, dir + "/paper.glb", "--report", dir + "/paper.json"}, dir).code == 0);
+    REQUIRE(slurp(dir + "/guarded.glb") != slurp(dir + "/paper.glb"));
+    REQUIRE(nlohmann::json::parse(slurp(dir + "/paper.json"))["options"]["coverage_guard_deg"] == 0.0);
   }
   SECTION("--compress writes a smaller GLB that reads back within the quantization step") {
     REQUIRE(runBake({"-q", sven, dir + "/plain.glb"}, dir).code == 0);

@@ -72,6 +72,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     broken("accepted level ratios that validateLevelRatios refuses:", reason ? reason : "");
   const float alpha = a.config.simplify.alpha;
   if (!(alpha >= 0.f && alpha <= 1.f)) broken("alpha outside [0, 1]");
+  const float guard = a.config.simplify.coverage_guard_deg;
+  if (!(guard >= 0.f && guard <= 180.f)) broken("coverage guard outside [0, 180] degrees");
   if (!(a.config.levels.error_tolerance_px > 0) || !(a.config.levels.reference_viewport_px > 0))
     broken("level settings not > 0");
   if (fas::cli::bakeUsage() == nullptr) broken("no usage text");
