@@ -161,8 +161,8 @@ class Simplifier {
   bool has_color_ = true;
 
   std::vector<float> lab_;    // OKLab color per node (empty when !has_color)
-  // Per node: the largest angle (radians, float-rounded up) between its normal and any
-  // descendant's, bounded as max over children (angle to the child + the child's cone).
+  // Per node, with the guard only: the largest angle (radians, float-rounded up) between its
+  // normal and any descendant's, bounded as max over children (angle to the child + its cone).
   std::vector<float> cone_;
   // Per node: kAlive, plus kCostStale once the list lost a live member after its cost in the
   // heap was computed (the lazy re-cost's trigger), plus kDeferred; 0 for a removed node.
@@ -190,7 +190,7 @@ class Simplifier {
   std::vector<std::pair<uint64_t, uint32_t>> compact_order_;  // (pool offset, node), compaction only
   struct Pending {  // a representative computed for the guard's test, for collapse(node)
     uint32_t node = kNone;
-    float p[3], nrm[3], r, c[3];
+    float p[3], nrm[3], r, c[3], cone;
     RepresentativeInfo info;
   } pending_;
 };
@@ -312,7 +312,8 @@ bool Simplifier::exceedsGuard(uint32_t i) {
   r.info = RepresentativeInfo{};
   computeRepresentative(r.p, r.nrm, &r.r, r.c, &r.info, arrays(), members_.data(), members_.size(),
                         representativeOptions(), out_.nodeCount() - n0_ + 1);
-  const bool exceeds = coneOf(r.nrm) > guard_cone_;
+  r.cone = coneOf(r.nrm);
+  const bool exceeds = r.cone > guard_cone_;
   r.node = exceeds ? kNone : i;
   return exceeds;
 }
@@ -373,7 +374,7 @@ void Simplifier::reserveNodes(size_t capacity) {
   out_.child_offset.reserve(capacity + 1);
   out_.children.reserve(capacity);
   if (has_color_) lab_.reserve(3 * capacity);
-  cone_.reserve(capacity);
+  if (guard_) cone_.reserve(capacity);
   alive_.reserve(capacity);
   heap_pos_.reserve(capacity);
   mark_.reserve(capacity);
@@ -398,7 +399,9 @@ void Simplifier::collapse(uint32_t i) {
   // their area twice). members_[0] = s_i, then ascending.
   // Room for node s first: a growth reallocates, and the pointers below must stay valid.
   if (out_.nodeCount() == node_capacity_) reserveNodes(node_capacity_ + std::max<size_t>(n0_ / 8, 64));
-  gatherLive(members_, i);
+  // With a representative from the guard's test, members_ still holds what it was made of.
+  const bool pending = pending_.node == i;
+  if (!pending) gatherLive(members_, i);
   assert(members_.size() >= 2);
   const uint32_t s = out_.nodeCount();
   const uint32_t step = s - n0_ + 1;
@@ -410,7 +413,9 @@ void Simplifier::collapse(uint32_t i) {
 
   float p[3], nrm[3], r, c[3];
   RepresentativeInfo info;
-  if (pending_.node == i) {  // computed by the coverage guard's test just before
+  float cone = 0.f;
+  if (pending) {  // computed by the coverage guard's test just before
+    cone = pending_.cone;
     std::memcpy(p, pending_.p, sizeof p);
     std::memcpy(nrm, pending_.nrm, sizeof nrm);
     std::memcpy(c, pending_.c, sizeof c);
@@ -420,6 +425,7 @@ void Simplifier::collapse(uint32_t i) {
   } else {
     computeRepresentative(p, nrm, &r, c, &info, arrays(), members_.data(), members_.size(), representativeOptions(),
                           step);
+    if (guard_) cone = coneOf(nrm);
   }
   if (info.degenerate_fit) ++st_.degenerate_fits;
   st_.eq9_samples += info.eq9_samples;
@@ -444,7 +450,7 @@ void Simplifier::collapse(uint32_t i) {
   }
   out_.parent.push_back(kNoParent);
   out_.error.push_back(err);
-  cone_.push_back(coneOf(nrm));
+  if (guard_) cone_.push_back(cone);
   for (uint32_t m : members_) {
     out_.parent[m] = s;
     out_.children.push_back(m);
@@ -563,7 +569,7 @@ void Simplifier::run() {
   reserveNodes(cap);
   out_.parent.assign(n0_, kNoParent);
   out_.error.assign(n0_, 0.f);
-  cone_.assign(n0_, 0.f);
+  if (guard_) cone_.assign(n0_, 0.f);
   out_.child_offset.assign(size_t(n0_) + 1, 0);
 
   if (has_color_) {

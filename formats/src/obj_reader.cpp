@@ -52,21 +52,37 @@ bool parseInt(std::string_view token, long long& value) {
   return ec == std::errc() && end == token.data() + token.size();
 }
 
+// The lines of a text, numbered from 1, without their '\n'.
+class LineCursor {
+ public:
+  explicit LineCursor(const std::string& text) : text_(text) {}
+  bool next(std::string_view& line) {
+    if (pos_ >= text_.size()) return false;
+    size_t end = text_.find('\n', pos_);
+    if (end == std::string::npos) end = text_.size();
+    line = std::string_view(text_.data() + pos_, end - pos_);
+    pos_ = end + 1;
+    ++number_;
+    return true;
+  }
+  size_t number() const { return number_; }
+
+ private:
+  const std::string& text_;
+  size_t pos_ = 0, number_ = 0;
+};
+
 // Throws nothing; returns "" or the problem of the first bad line.
 std::string scanObj(const std::string& text, ScanResult& scan) {
-  size_t line_no = 0;
-  size_t pos = 0;
+  LineCursor lines(text);
+  std::string_view line;
   // Largest positive index per kind, with its line, checked against the totals at the end
   // (OBJ allows a face to name a vertex defined further down).
   long long max_index[3] = {0, 0, 0};
   size_t max_line[3] = {0, 0, 0};
   const char* kind_name[3] = {"vertex", "texture coordinate", "normal"};
-  while (pos < text.size()) {
-    size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    std::string_view line(text.data() + pos, end - pos);
-    pos = end + 1;
-    ++line_no;
+  while (lines.next(line)) {
+    const size_t line_no = lines.number();
     const std::string at = "line " + std::to_string(line_no) + ": ";
     const std::string_view key = nextToken(line);
     if (key.empty() || key[0] == '#') continue;
@@ -129,15 +145,11 @@ std::string scanObj(const std::string& text, ScanResult& scan) {
 
 // The line number of the index-th (0-based) element of `key` ("v", "vt" or "vn"); 0 if absent.
 size_t lineOfElement(const std::string& text, std::string_view key, size_t index) {
-  size_t line_no = 0, pos = 0, seen = 0;
-  while (pos < text.size()) {
-    size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    std::string_view line(text.data() + pos, end - pos);
-    pos = end + 1;
-    ++line_no;
-    if (nextToken(line) == key && seen++ == index) return line_no;
-  }
+  LineCursor lines(text);
+  std::string_view line;
+  size_t seen = 0;
+  while (lines.next(line))
+    if (nextToken(line) == key && seen++ == index) return lines.number();
   return 0;
 }
 
