@@ -156,6 +156,10 @@ uint32_t fas_select_cut_bound(const fas_hierarchy_view* view) {
   return view ? selectCutBound(toCpp(*view)) : 0;
 }
 
+void fas_set_select_simd(int enabled) { setSelectSimd(enabled != 0); }
+
+int fas_select_simd_active(void) { return selectSimdActive() ? 1 : 0; }
+
 size_t fas_select_scratch_bound(const fas_hierarchy_view* view) {
   return view ? selectScratchBound(toCpp(*view)) : 0;
 }

@@ -18,28 +18,26 @@
 // and its reads of error/bounds move forwards through memory.
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 
 #include "fas/runtime/select.h"
+#include "select_internal.h"
 
 namespace fas {
 namespace rt {
 namespace {
 
-constexpr uint32_t kFlag = 0x80000000u;   // in level lists: subtree fully inside the frustum;
-constexpr uint32_t kIndex = 0x7fffffffu;  // in a CutState front: node culled
+using detail::kFlag;
+using detail::kIndex;
+using detail::kPrefetchDistance;
+using detail::Prepared;
+using detail::prefetchNode;
+using detail::prefetchRange;
+using detail::Range;
 
 enum class Eval : uint8_t { Select, Refine, Culled };
-
-struct Prepared {
-  float eye[3];
-  float scale;         // s
-  float threshold;     // pixels
-  float s_over_tau;    // s / threshold, +inf for threshold 0
-  bool cull;
-  float planes[24];    // normalized
-};
 
 bool finite3(const float* v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
 
@@ -81,15 +79,12 @@ inline bool needsRefine(const Prepared& p, const HierarchyView& v, uint32_t n) {
   return dx * dx + dy * dy + dz * dz < k * k && v.child_count[n] != 0;
 }
 
-// Level lists are sorted but sparse at depth: fetch a few entries ahead so the loads of
-// error and bounds overlap instead of waiting one by one.
-constexpr uint32_t kPrefetchDistance = 16;
-inline void prefetchNode(const HierarchyView& v, uint32_t n) {
+// A front entry that is re-evaluated also reads its child count and its parent.
+inline void prefetchFrontNode(const HierarchyView& v, uint32_t n) {
+  prefetchNode(v, n);
 #if defined(__GNUC__) || defined(__clang__)
-  __builtin_prefetch(v.bounds + 4 * size_t(n));
-  __builtin_prefetch(v.error + n);
-#else
-  (void)v, (void)n;
+  __builtin_prefetch(v.child_count + n);
+  __builtin_prefetch(v.parent + n);
 #endif
 }
 
@@ -170,12 +165,6 @@ Status checkOutput(const CutOutput& out, void* scratch, size_t scratch_bytes, co
   return Status::Ok;
 }
 
-// A run of sibling nodes [first, first + count); the top bit of count: all inside the frustum.
-struct Range {
-  uint32_t first;
-  uint32_t count;
-};
-
 // The from-roots cut without a budget. With kFront, `front` receives selected and culled nodes
 // (culled with kFlag) in traversal order, for a CutState. The inner loop is branch-free for
 // the refine/select decision: both outputs are written and the right counter advances (a
@@ -201,7 +190,7 @@ Status cutFromRootsT(CutOutput& out, uint32_t* front, uint32_t* front_count, con
   while (cur_count) {
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
-      if (i + kPrefetchDistance < cur_count) prefetchNode(v, cur[i + kPrefetchDistance].first);
+      if (i + kPrefetchDistance < cur_count) prefetchRange(v, cur[i + kPrefetchDistance].first);
       const uint32_t first = cur[i].first, end = first + (cur[i].count & kIndex);
       const uint32_t inside_range = cur[i].count & kFlag;
       visited += end - first;
@@ -248,11 +237,16 @@ Status cutFromRootsT(CutOutput& out, uint32_t* front, uint32_t* front_count, con
   return Status::Ok;
 }
 
+std::atomic<bool> g_simd_enabled{true};
+
 template <bool kFront>
 Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, const HierarchyView& v,
                     const Prepared& p, Range* list_a, Range* list_b) {
   // With capacity >= leaf_count every write is in bounds (selected nodes are disjoint subtrees).
   const bool checked = out.capacity < v.leaf_count;
+  // The common case (no front, full-size output) has a SIMD kernel; the rest stays scalar.
+  if (!kFront && !checked && g_simd_enabled.load(std::memory_order_relaxed) && detail::avx2Available())
+    return detail::cutFromRootsAvx2(out, v, p, list_a, list_b);
   if (p.cull)
     return checked ? cutFromRootsT<kFront, true, true>(out, front, front_count, v, p, list_a, list_b)
                    : cutFromRootsT<kFront, true, false>(out, front, front_count, v, p, list_a, list_b);
@@ -350,11 +344,15 @@ Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, 
 void writeMorph(CutOutput& out, const HierarchyView& v, const Prepared& p) {
   if (!out.parents && !out.morph) return;
   const float tau = out.threshold;
+  // Eight at a time with AVX2 where available; the rest (or all) here.
+  uint32_t begin = 0;
+  if (g_simd_enabled.load(std::memory_order_relaxed) && detail::avx2Available())
+    begin = detail::writeMorphAvx2(out, v, p);
   // Selected siblings are adjacent in the output (their range is processed in one go), so
   // the parent's projected error is usually the one just computed.
   uint32_t last_parent = kNoNode;
   float last_pp = 0.f;
-  for (uint32_t i = 0; i < out.count; ++i) {
+  for (uint32_t i = begin; i < out.count; ++i) {
     const uint32_t n = out.nodes[i];
     const uint32_t parent = v.parent[n];
     if (out.parents) out.parents[i] = parent;
@@ -393,7 +391,7 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
     s = cutWithBudget(out, v, p, params.surfel_budget, static_cast<HeapEntry*>(aligned));
   } else {
     Range* list_a = static_cast<Range*>(aligned);
-    Range* list_b = list_a + leaves;
+    Range* list_b = list_a + leaves + detail::kListSlack;
     uint32_t fronts = 0;
     s = state ? cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b)
               : cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b);
@@ -508,9 +506,14 @@ void frustumPlanesFromMatrix(float planes[24], const float m[16]) {
 uint32_t selectCutBound(const HierarchyView& view) { return view.leaf_count; }
 
 size_t selectScratchBound(const HierarchyView& view) {
-  // Two level lists of 8-byte ranges (or one heap of 8-byte entries), plus alignment slack.
-  return size_t(view.leaf_count) * 16 + 8;
+  // Two level lists of leaf_count + kListSlack 8-byte ranges (or one heap of leaf_count 8-byte
+  // entries), plus alignment slack.
+  return (size_t(view.leaf_count) + detail::kListSlack) * 16 + 8;
 }
+
+void setSelectSimd(bool enabled) { g_simd_enabled.store(enabled, std::memory_order_relaxed); }
+
+bool selectSimdActive() { return g_simd_enabled.load(std::memory_order_relaxed) && detail::avx2Available(); }
 
 Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& params,
                  void* scratch, size_t scratch_bytes) {
@@ -580,23 +583,58 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
     }
     return cached_eval;
   };
+  const uint32_t in_count = state.count;
+  const uint32_t* const in_front = state.front;
+  const float* const in_slack = state.slack;
+  const uint32_t node_count = v.node_count;
   bool ok = true, bad_state = false;
-  for (uint32_t i = 0; i < state.count && ok; ++i) {
-    // Prefetch only entries that will be evaluated: kept ones never touch the hierarchy.
-    if (i + kPrefetchDistance < state.count &&
-        !(slack_ok && state.slack[i + kPrefetchDistance] - motion > 0.f)) {
-      const uint32_t ahead = state.front[i + kPrefetchDistance] & kIndex;
-      if (ahead < v.node_count) prefetchNode(v, ahead);
+  for (uint32_t i = 0; i < in_count && ok; ++i) {
+    if (slack_ok) {
+      // Fast path: a run of entries nothing can have changed for is copied as it is (the bulk
+      // of a frame with small motion). The counters are locals so that stores into the
+      // output arrays, also uint32_t, cannot force them through memory; each kept entry
+      // takes one front slot and at most one output slot, so `room` bounds the run.
+      uint32_t fronts = co.fronts, selected = out.count;
+      const uint32_t room = std::min(co.front_capacity - fronts, out.capacity - selected);
+      const uint32_t end = in_count - i > room ? i + room : in_count;
+      uint32_t* const front_out = co.front;
+      float* const slack_out = co.slack;
+      uint32_t* const nodes_out = out.nodes;
+      for (; i < end; ++i) {
+        // An entry re-evaluated later misses the cache (the front is scattered over the
+        // hierarchy): fetch its node while copying the entries before it.
+        if (i + kPrefetchDistance < in_count && !(in_slack[i + kPrefetchDistance] - motion > 0.f)) {
+          const uint32_t ahead = in_front[i + kPrefetchDistance] & kIndex;
+          if (ahead < node_count) prefetchFrontNode(v, ahead);
+        }
+        const float left = in_slack[i] - motion;
+        const uint32_t entry = in_front[i];
+        if (!(left > 0.f) || (entry & kIndex) >= node_count) break;
+        front_out[fronts] = entry;
+        slack_out[fronts] = left;
+        ++fronts;
+        nodes_out[selected] = entry;         // culled entries are overwritten by the next
+        selected += (entry >> 31) ^ 1u;      // kFlag clear: selected
+      }
+      co.fronts = fronts;
+      out.count = selected;
+      if (i == in_count) break;
     }
-    const uint32_t entry = state.front[i];
+    // Slow path, one entry: it is evaluated (or kept with the capacity checks of put()).
+    // Prefetch only entries that will be evaluated: kept ones never touch the hierarchy.
+    if (i + kPrefetchDistance < in_count && !(slack_ok && in_slack[i + kPrefetchDistance] - motion > 0.f)) {
+      const uint32_t ahead = in_front[i + kPrefetchDistance] & kIndex;
+      if (ahead < node_count) prefetchFrontNode(v, ahead);
+    }
+    const uint32_t entry = in_front[i];
     const uint32_t n = entry & kIndex;
-    if (n >= v.node_count) {  // the caller's state memory was overwritten
+    if (n >= node_count) {  // the caller's state memory was overwritten
       bad_state = true;
       ok = false;
       break;
     }
-    const float left = slack_ok ? state.slack[i] - motion : -1.f;
-    if (left > 0.f) {  // nothing this entry depends on can have changed: keep it as it is
+    const float left = slack_ok ? in_slack[i] - motion : -1.f;
+    if (left > 0.f) {  // kept, but the fast path ran out of room: put() reports the overflow
       ok = co.put(entry, (entry & kFlag) == 0, left);
       continue;
     }
@@ -627,11 +665,11 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   }
   out.visited = co.visited;
   if (!ok) {
-    // The incremental update overflowed a buffer of selectCutBound entries. That cannot happen
-    // with nested bounds, but a validated hierarchy need not have them (validateHierarchy does
-    // not check nesting): fuzzing found such a file making this return BufferTooSmall although
-    // the caller's buffers had the documented size. Recompute from the roots instead, which
-    // always fits, and restart the coherent state from that cut.
+    // The incremental update overflowed a buffer. With a front of this hierarchy and nested
+    // bounds (validateHierarchy checks both since fuzzing found a file without them) that
+    // cannot happen with buffers of selectCutBound entries; it can with an output buffer the
+    // caller made shorter, or a front overwritten with duplicates or ancestors. Recompute from
+    // the roots instead, which reports a short buffer, and restart the coherent state.
     state.count = 0;
     state.slack_valid = 0;
     if (bad_state) {

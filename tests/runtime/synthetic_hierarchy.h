@@ -68,46 +68,58 @@ inline void finishBottomUp(SyntheticHierarchy& s, bool with_surfels) {
   for (size_t i = n; i-- > 0;) {
     if (s.child_count[i] == 0) continue;
     float* b = &s.bounds[4 * i];
-    const uint32_t c0 = s.first_child[i], c1 = c0 + 1;
-    const float* a = &s.bounds[4 * size_t(c0)];
-    const float* e = &s.bounds[4 * size_t(c1)];
-    const double d[3] = {double(e[0]) - a[0], double(e[1]) - a[1], double(e[2]) - a[2]};
-    const double dist = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    double c[3], r;
-    if (dist + e[3] <= a[3]) {
-      c[0] = a[0], c[1] = a[1], c[2] = a[2], r = a[3];
-    } else if (dist + a[3] <= e[3]) {
-      c[0] = e[0], c[1] = e[1], c[2] = e[2], r = e[3];
-    } else {
-      r = 0.5 * (dist + a[3] + e[3]);
-      const double t = (r - a[3]) / dist;
-      for (int k = 0; k < 3; ++k) c[k] = a[k] + d[k] * t;
+    const uint32_t c0 = s.first_child[i], c_end = c0 + s.child_count[i];
+    auto childBounds = [&](uint32_t ch) { return &s.bounds[4 * size_t(ch)]; };
+    // Sphere of spheres, children in order, in double.
+    const float* a = childBounds(c0);
+    double c[3] = {a[0], a[1], a[2]}, r = a[3];
+    for (uint32_t ch = c0 + 1; ch < c_end; ++ch) {
+      const float* e = childBounds(ch);
+      const double d[3] = {double(e[0]) - c[0], double(e[1]) - c[1], double(e[2]) - c[2]};
+      const double dist = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      if (dist + e[3] <= r) continue;
+      if (dist + r <= e[3]) {
+        c[0] = e[0], c[1] = e[1], c[2] = e[2], r = e[3];
+        continue;
+      }
+      const double merged = 0.5 * (dist + r + e[3]);
+      const double t = (merged - r) / dist;
+      for (int k = 0; k < 3; ++k) c[k] += d[k] * t;
+      r = merged;
     }
     b[0] = float(c[0]), b[1] = float(c[1]), b[2] = float(c[2]);
     // Round up so each child's sphere is inside the parent's in float arithmetic too.
     float rf = float(r * (1.0 + 1e-6)) + 1e-6f;
-    for (const float* ch : {a, e}) {
-      const float dx = ch[0] - b[0], dy = ch[1] - b[1], dz = ch[2] - b[2];
-      rf = std::max(rf, std::sqrt(dx * dx + dy * dy + dz * dz) + ch[3]);
+    for (uint32_t ch = c0; ch < c_end; ++ch) {
+      const float* e = childBounds(ch);
+      const float dx = e[0] - b[0], dy = e[1] - b[1], dz = e[2] - b[2];
+      rf = std::max(rf, std::sqrt(dx * dx + dy * dy + dz * dz) + e[3]);
     }
     b[3] = rf;
     // validateHierarchy checks nesting in double (rt::sphereContains).
-    for (const float* ch : {a, e})
-      while (!rt::sphereContains(b, ch)) rf = b[3] = std::nextafter(rf, INFINITY);
+    for (uint32_t ch = c0; ch < c_end; ++ch)
+      while (!rt::sphereContains(b, childBounds(ch))) rf = b[3] = std::nextafter(rf, INFINITY);
     s.error[i] = kErrorScale * rf;
     s.step[i] = uint32_t(n - i);
     if (with_surfels) {
+      const float inv = 1.f / float(c_end - c0);
       for (int k = 0; k < 3; ++k) {
-        s.positions[3 * i + k] = 0.5f * (s.positions[3 * c0 + k] + s.positions[3 * c1 + k]);
-        s.normals[3 * i + k] = s.normals[3 * c0 + k] + s.normals[3 * c1 + k];
-        s.colors[3 * i + k] = 0.5f * (s.colors[3 * c0 + k] + s.colors[3 * c1 + k]);
+        float pos = 0.f, normal = 0.f, color = 0.f;
+        for (uint32_t ch = c0; ch < c_end; ++ch) {
+          pos += s.positions[3 * ch + k];
+          normal += s.normals[3 * ch + k];
+          color += s.colors[3 * ch + k];
+        }
+        s.positions[3 * i + k] = pos * inv;
+        s.normals[3 * i + k] = normal;
+        s.colors[3 * i + k] = color * inv;
       }
       const float* nn = &s.normals[3 * i];
       const float len = std::sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
       for (int k = 0; k < 3; ++k) s.normals[3 * i + k] /= len > 0.f ? len : 1.f;
-      // The disk covering both children's disks (no holes when a renderer draws the cut).
+      // The disk covering all children's disks (no holes when a renderer draws the cut).
       float cover = 0.f;
-      for (const uint32_t ch : {c0, c1}) {
+      for (uint32_t ch = c0; ch < c_end; ++ch) {
         const float dx = s.positions[3 * ch] - s.positions[3 * i], dy = s.positions[3 * ch + 1] - s.positions[3 * i + 1],
                     dz = s.positions[3 * ch + 2] - s.positions[3 * i + 2];
         cover = std::max(cover, std::sqrt(dx * dx + dy * dy + dz * dz) + s.radii[ch]);
@@ -224,19 +236,21 @@ inline SyntheticHierarchy makeGridHierarchy(uint32_t width, uint32_t height, uin
   return s;
 }
 
-// A binary hierarchy over arbitrary surfels (e.g. a real model's): top-down median splits along
-// the longest axis of each node's leaf bounding box, until single surfels remain; one root.
+// A hierarchy over arbitrary surfels (e.g. a real model's): top-down splits along the longest
+// axis of each node's leaf bounding box, until single surfels remain; one root. With
+// max_fanout 2, median splits (binary); above, each node splits into between 2 and
+// max_fanout equal parts, varying from node to node like the baker's collapse neighborhoods.
 // Stand-in for the baker's collapse hierarchy where a real surfel distribution matters.
 // Deterministic (ties broken by surfel index).
 inline SyntheticHierarchy makeKdHierarchy(const float* positions, const float* radii, uint32_t count,
-                                          uint32_t level_count = 5) {
+                                          uint32_t level_count = 5, uint32_t max_fanout = 2) {
   struct Range {
     uint32_t begin, end;
   };
   SyntheticHierarchy s;
   s.leaf_count = count;
   s.root_count = 1;
-  const size_t n = 2 * size_t(count) - 1;
+  size_t n = 2 * size_t(count) - 1;  // the most nodes a tree of `count` leaves can have
   s.parent.resize(n);
   s.first_child.assign(n, 0);
   s.child_count.assign(n, 0);
@@ -266,19 +280,32 @@ inline SyntheticHierarchy makeKdHierarchy(const float* positions, const float* r
     int axis = 0;
     for (int a = 1; a < 3; ++a)
       if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
-    const uint32_t mid = r.begin + (r.end - r.begin) / 2;
-    std::nth_element(order.begin() + r.begin, order.begin() + mid, order.begin() + r.end,
-                     [&](uint32_t x, uint32_t y) {
-                       const float px = positions[3 * x + axis], py = positions[3 * y + axis];
-                       return px < py || (px == py && x < y);
-                     });
+    auto less = [&](uint32_t x, uint32_t y) {
+      const float px = positions[3 * x + axis], py = positions[3 * y + axis];
+      return px < py || (px == py && x < y);
+    };
+    const uint32_t size = r.end - r.begin;
+    uint32_t parts = 2;
+    if (max_fanout > 2) parts = std::min(size, 2 + uint32_t((i * 2654435761u) >> 7) % (max_fanout - 1));
+    if (parts == 2) {
+      std::nth_element(order.begin() + r.begin, order.begin() + r.begin + size / 2, order.begin() + r.end, less);
+    } else {
+      std::sort(order.begin() + r.begin, order.begin() + r.end, less);
+    }
     s.first_child[i] = uint32_t(made);
-    s.child_count[i] = 2;
-    ranges[made] = Range{r.begin, mid};
-    s.parent[made++] = uint32_t(i);
-    ranges[made] = Range{mid, r.end};
-    s.parent[made++] = uint32_t(i);
+    s.child_count[i] = parts;
+    for (uint32_t k = 0; k < parts; ++k) {
+      ranges[made] = Range{r.begin + uint32_t(uint64_t(size) * k / parts), r.begin + uint32_t(uint64_t(size) * (k + 1) / parts)};
+      s.parent[made++] = uint32_t(i);
+    }
   }
+  n = made;
+  s.parent.resize(n);
+  s.first_child.resize(n);
+  s.child_count.resize(n);
+  s.step.resize(n);
+  s.error.resize(n);
+  s.bounds.resize(4 * n);
   finishBottomUp(s, false);
   addLevels(s, level_count);
   return s;

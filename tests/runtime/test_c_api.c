@@ -77,6 +77,14 @@ int fasCApiCheck(void) {
   CHECK(out.count == 3);
   for (i = 0; i < out.count; ++i) CHECK(child_count[nodes[i]] == 0 && parents[i] == parent[nodes[i]]);
 
+  /* The scalar loops give the same cut. */
+  fas_set_select_simd(0);
+  CHECK(fas_select_simd_active() == 0);
+  CHECK(fas_select_cut(&out, &view, &params, scratch, sizeof(scratch)) == FAS_OK);
+  CHECK(out.count == 3);
+  for (i = 0; i < out.count; ++i) CHECK(child_count[nodes[i]] == 0 && parents[i] == parent[nodes[i]]);
+  fas_set_select_simd(1);
+
   params.surfel_budget = 2;
   CHECK(fas_select_cut(&out, &view, &params, scratch, sizeof(scratch)) == FAS_OK);
   CHECK(out.count == 2 && out.budget_limited);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -369,6 +370,40 @@ TEST_CASE("selectCutCoherent") {
       REQUIRE(coherent.sorted(coherent.coherent(v, params(48, 40, 29))) == roots.sorted(roots.cut(v, params(48, 40, 29))));
     }
   }
+  SECTION("with valid slacks, kept entries are checked too: corrupted fronts and short outputs") {
+    // Two calls give a state with slacks, so the next small move copies most entries without
+    // evaluating them (the fast path): corruption must still be caught there.
+    Rng rng{8};
+    for (int trial = 0; trial < 40; ++trial) {
+      coherent.state.count = 0;
+      coherent.coherent(v, params(48, 40, 30));
+      coherent.coherent(v, params(48.01f, 40, 30));
+      REQUIRE(coherent.state.slack_valid == 1);
+      const uint32_t count = coherent.state.count;
+      if (trial % 2 == 0) {
+        // An index past the node array, somewhere in a run of kept entries.
+        coherent.state.front[uint32_t(rng.uniform(0, float(count - 1)))] = v.node_count + uint32_t(rng.uniform(0, 9));
+        CutOutput o = coherent.output();
+        REQUIRE(fas::rt::selectCutCoherent(o, coherent.state, v, params(48.02f, 40, 30), coherent.scratch.data(),
+                                           coherent.scratch.size()) == Status::BadParams);
+        REQUIRE(o.count == 0);
+        REQUIRE(coherent.state.count == 0);
+      } else {
+        // An output buffer shorter than the cut: reported, nothing written past it.
+        const uint32_t capacity = uint32_t(rng.uniform(1, float(count - 1)));
+        const uint32_t guard = 0xdeadbeefu;
+        std::fill(coherent.nodes.begin(), coherent.nodes.end(), guard);
+        CutOutput o = coherent.output();
+        o.capacity = capacity;
+        REQUIRE(fas::rt::selectCutCoherent(o, coherent.state, v, params(48.02f, 40, 30), coherent.scratch.data(),
+                                           coherent.scratch.size()) == Status::BufferTooSmall);
+        REQUIRE(o.count == 0);
+        for (uint32_t k = capacity; k < coherent.nodes.size(); ++k) REQUIRE(coherent.nodes[k] == guard);
+      }
+      coherent.state.count = 0;
+      REQUIRE(coherent.sorted(coherent.coherent(v, params(48, 40, 29))) == roots.sorted(roots.cut(v, params(48, 40, 29))));
+    }
+  }
   SECTION("a state too small for the hierarchy is reported") {
     CutState small;
     std::vector<uint32_t> memory(4);
@@ -474,5 +509,75 @@ TEST_CASE("frustumPlanesFromMatrix") {
     REQUIRE_FALSE(inside(8, 0, 0, 0.1f));    // right of the view
     REQUIRE_FALSE(inside(0, 0, -200, 1.f));  // beyond the far plane
     REQUIRE(inside(8, 0, 0, 3.f));           // a sphere reaching into the view
+  }
+}
+
+TEST_CASE("selectCut: the SIMD kernels select and morph exactly as the scalar loops") {
+  if (!fas::rt::selectSimdActive()) {
+    WARN("no SIMD kernel on this CPU or build: only the scalar loop runs, nothing to compare");
+    return;
+  }
+  struct RestoreSimd {
+    ~RestoreSimd() { fas::rt::setSelectSimd(true); }
+  } restore;
+  // Random surfels for kd hierarchies: binary, and fan-outs of 2 to 12 and 2 to 40 (wider than
+  // a vector, as the baker's neighborhoods can be).
+  Rng rng{77};
+  const uint32_t count = 3000;
+  std::vector<float> positions(3 * count), radii(count);
+  for (uint32_t i = 0; i < count; ++i) {
+    for (int k = 0; k < 3; ++k) positions[3 * i + k] = rng.uniform(0.f, 100.f);
+    radii[i] = rng.uniform(0.1f, 2.f);
+  }
+  std::vector<fas::test::SyntheticHierarchy> hierarchies;
+  hierarchies.push_back(makeGridHierarchy(96, 80, 16, 4.f));
+  hierarchies.push_back(makeGridHierarchy(2, 2, 2, 1.f));  // 7 nodes: every vector runs past the arrays
+  hierarchies.push_back(makeGridHierarchy(5, 3, 4, 1.f));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count, 5, 12));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count, 5, 40));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), 11, 3, 5));
+  for (size_t h = 0; h < hierarchies.size(); ++h) {
+    const HierarchyView v = hierarchies[h].view();
+    std::vector<uint8_t> vscratch(fas::rt::validateScratchBound(v.node_count));
+    REQUIRE(fas::rt::validateHierarchy(v, vscratch.data(), vscratch.size()) == Status::Ok);
+    Buffers simd(v), scalar(v);
+    float sphere[4];
+    fas::rt::modelBoundingSphere(sphere, v);
+    for (int view = 0; view < 400; ++view) {
+      // Cameras inside, near and far; thresholds from 0 to huge; some views culled.
+      const float spread = sphere[3] * (view % 3 == 0 ? 0.5f : view % 3 == 1 ? 2.f : 8.f);
+      const glm::vec3 eye(sphere[0] + rng.uniform(-spread, spread), sphere[1] + rng.uniform(-spread, spread),
+                          sphere[2] + rng.uniform(-spread, spread));
+      const float pixel_error = view % 17 == 0 ? 0.f : view % 19 == 0 ? 1e30f : std::exp(rng.uniform(-3.f, 4.f));
+      ViewParams p = params(eye.x, eye.y, eye.z, pixel_error);
+      float planes[24];
+      if (view % 2) {
+        const glm::vec3 target(sphere[0] + rng.uniform(-sphere[3], sphere[3]), sphere[1], sphere[2]);
+        const glm::mat4 vp = glm::perspective(rng.uniform(0.3f, 1.5f), 1.5f, 0.01f, 50.f * sphere[3] + 1.f) *
+                             glm::lookAt(eye, target + glm::vec3(0.f, 0.f, 1e-3f), glm::vec3(0, 0, 1));
+        fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
+        p.frustum_planes = planes;
+      }
+      INFO("hierarchy " << h << ", view " << view);
+      fas::rt::setSelectSimd(true);
+      const CutOutput a = simd.cut(v, p, true);
+      fas::rt::setSelectSimd(false);
+      const CutOutput b = scalar.cut(v, p, true);
+      REQUIRE(a.count == b.count);
+      REQUIRE(a.visited == b.visited);
+      REQUIRE(std::equal(simd.nodes.begin(), simd.nodes.begin() + a.count, scalar.nodes.begin()));
+      REQUIRE(std::equal(simd.parents.begin(), simd.parents.begin() + a.count, scalar.parents.begin()));
+      // Morph factors bit for bit (memcmp: the same floats, not merely equal ones).
+      REQUIRE(std::memcmp(simd.morph.data(), scalar.morph.data(), sizeof(float) * a.count) == 0);
+      // Partition of all leaves (culled views are compared above only: this checker's double
+      // plane test and the selection's float one may disagree on a sphere touching a plane
+      // within float rounding, as they do on view 15 of the 12-ary hierarchy).
+      if (!p.frustum_planes) {
+        const auto report = checkPartition(v, simd.nodes.data(), a.count, nullptr);
+        INFO(report.problem);
+        REQUIRE(report.ok);
+      }
+    }
   }
 }

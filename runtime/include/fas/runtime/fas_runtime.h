@@ -109,6 +109,11 @@ fas_status fas_validate(const fas_hierarchy_view* view, void* scratch, size_t sc
 fas_status fas_validate_sized(const fas_hierarchy_view* view, const fas_hierarchy_array_sizes* sizes,
                               void* scratch, size_t scratch_bytes);
 
+/* The from-roots cut and the morph factors use AVX2 kernels where the CPU has them; results
+ * are bit-identical to the scalar loops. 0 forces the scalar loops in this process. */
+void fas_set_select_simd(int enabled);
+int fas_select_simd_active(void);
+
 uint32_t fas_select_cut_bound(const fas_hierarchy_view* view);
 size_t fas_select_scratch_bound(const fas_hierarchy_view* view);
 fas_status fas_select_cut(fas_cut_output* out, const fas_hierarchy_view* view,

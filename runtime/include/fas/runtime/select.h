@@ -39,9 +39,9 @@
 //
 // Costs (measured in bench/bench_runtime.cpp, numbers in docs/runtime.md): the from-roots cut
 // evaluates each visited node once with a few multiply-adds and no sqrt or division (the test
-// is |center - eye|^2 < (error * s / threshold + radius)^2); nodes are visited level by level
-// in increasing index order, so memory is read forwards. Morph output costs one sqrt and one
-// division per selected node and its parent.
+// is |center - eye|^2 < (error * s / threshold + radius)^2), eight at a time with AVX2;
+// nodes are visited level by level in increasing index order, so memory is read forwards.
+// Morph output costs one sqrt and one division per selected node and its parent.
 
 #include <cstddef>
 #include <cstdint>
@@ -95,6 +95,14 @@ struct CutOutput {
   bool budget_exceeded = false; // the visible roots alone exceed the budget (count > budget)
   uint32_t visited = 0;         // nodes evaluated (a cost measure)
 };
+
+// The from-roots cut without a budget and the parent / morph output run AVX2 kernels on
+// x86-64 CPUs that have them, scalar loops elsewhere (and for outputs shorter than
+// selectCutBound); both give the same nodes in the same order and the same morph factors,
+// bit for bit. setSelectSimd(false) forces the scalar loops in this process (for tests and
+// A/B timing; safe to call at any time); selectSimdActive() says whether the kernels run.
+void setSelectSimd(bool enabled);
+bool selectSimdActive();
 
 // The continuous cut for `params`, from the roots. `view` must have passed validateHierarchy.
 // Output order: level by level from the roots, increasing node index within a level (budget:

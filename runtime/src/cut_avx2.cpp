@@ -1,0 +1,313 @@
+// The from-roots cut evaluated eight nodes at a time with AVX2. x86-64 with GCC or Clang
+// only: the kernel is compiled for AVX2 by a function attribute and chosen at run time
+// (select.cpp), so the library still runs on any x86-64 CPU, and elsewhere the scalar loop
+// does the work.
+//
+// Per chunk of up to eight siblings: contiguous loads of error, child count and first child,
+// the bounds transposed from (x, y, z, r) records into four vectors, the refine and frustum
+// tests as in select.cpp (the same float operations in the same order; the runtime is built
+// with -ffp-contract=off, so neither side fuses them into FMA and decisions are
+// bit-identical), then the selected nodes and the refined nodes' child ranges are packed
+// with a lookup-table permute and stored as whole vectors (the output keeps a scalar tail
+// near its end; level lists have kListSlack ranges of room).
+
+#include "select_internal.h"
+
+#if (defined(__x86_64__) || defined(_M_X64)) && (defined(__GNUC__) || defined(__clang__))
+#define FAS_RT_AVX2 1
+#include <immintrin.h>
+#endif
+
+namespace fas {
+namespace rt {
+namespace detail {
+
+#ifndef FAS_RT_AVX2
+
+bool avx2Available() { return false; }
+// Never called: avx2Available() is false.
+Status cutFromRootsAvx2(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*) { return Status::BadParams; }
+uint32_t writeMorphAvx2(CutOutput&, const HierarchyView&, const Prepared&) { return 0; }
+
+#else
+
+namespace {
+
+// After the transpose of the bounds, lane i of the vectors holds node kLaneNode[i] of the chunk.
+constexpr int kLaneNode[8] = {0, 2, 4, 6, 1, 3, 5, 7};
+
+struct Tables {
+  uint8_t by_node[256];      // movemask over transposed lanes -> the same bits by node
+  uint8_t compress[256][8];  // the set bits of a mask, lowest first, then zeros
+  constexpr Tables() : by_node(), compress() {
+    for (int m = 0; m < 256; ++m) {
+      int nodes = 0, k = 0;
+      for (int i = 0; i < 8; ++i) {
+        if (!(m >> i & 1)) continue;
+        nodes |= 1 << kLaneNode[i];
+        compress[m][k++] = uint8_t(i);
+      }
+      by_node[m] = uint8_t(nodes);
+    }
+  }
+};
+constexpr Tables kTables;
+
+#define FAS_RT_TARGET __attribute__((target("avx2,popcnt")))
+
+FAS_RT_TARGET inline __m256i compressPermutation(unsigned mask) {
+  return _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(kTables.compress[mask])));
+}
+
+FAS_RT_TARGET inline __m256i loadu(const uint32_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
+FAS_RT_TARGET inline __m256i maskload(const uint32_t* p, __m256i mask) {
+  return _mm256_maskload_epi32(reinterpret_cast<const int*>(p), mask);
+}
+
+// Eight (x, y, z, r) records -> x, y, z, r vectors, lane i from record idx[i].
+FAS_RT_TARGET inline void loadSpheres(const float* bounds, const uint32_t* idx, __m256& x, __m256& y, __m256& z,
+                                      __m256& r) {
+  auto record = [&](int i) { return _mm_loadu_ps(bounds + 4 * size_t(idx[i])); };
+  const __m256 b0 = _mm256_insertf128_ps(_mm256_castps128_ps256(record(0)), record(4), 1);
+  const __m256 b1 = _mm256_insertf128_ps(_mm256_castps128_ps256(record(1)), record(5), 1);
+  const __m256 b2 = _mm256_insertf128_ps(_mm256_castps128_ps256(record(2)), record(6), 1);
+  const __m256 b3 = _mm256_insertf128_ps(_mm256_castps128_ps256(record(3)), record(7), 1);
+  const __m256 t0 = _mm256_unpacklo_ps(b0, b1), t1 = _mm256_unpackhi_ps(b0, b1);
+  const __m256 t2 = _mm256_unpacklo_ps(b2, b3), t3 = _mm256_unpackhi_ps(b2, b3);
+  x = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+  y = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+  z = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+  r = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+}
+
+// projected() of select.cpp on eight nodes: e * s / max(|c - eye| - r, kMinDistance).
+FAS_RT_TARGET inline __m256 projected8(const float* bounds, const float* error, const uint32_t* idx, __m256i idx_v,
+                                       const Prepared& p) {
+  __m256 x, y, z, r;
+  loadSpheres(bounds, idx, x, y, z, r);
+  const __m256 e = _mm256_i32gather_ps(error, idx_v, 4);
+  const __m256 dx = _mm256_sub_ps(x, _mm256_set1_ps(p.eye[0])), dy = _mm256_sub_ps(y, _mm256_set1_ps(p.eye[1])),
+               dz = _mm256_sub_ps(z, _mm256_set1_ps(p.eye[2]));
+  const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
+  const __m256 d = _mm256_max_ps(_mm256_sub_ps(_mm256_sqrt_ps(d2), r), _mm256_set1_ps(kMinDistance));
+  return _mm256_div_ps(_mm256_mul_ps(e, _mm256_set1_ps(p.scale)), d);
+}
+
+}  // namespace
+
+bool avx2Available() {
+  static const bool available = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
+  return available;
+}
+
+FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
+                                      Range* list_b) {
+  Range* cur = list_a;
+  Range* next = list_b;
+  cur[0] = Range{0, v.root_count};
+  uint32_t cur_count = 1;
+  uint32_t count = 0, visited = 0;
+  const uint32_t capacity = out.capacity;
+  uint32_t* const nodes = out.nodes;
+  const float* const bounds = v.bounds;
+  const float* const error = v.error;
+  const uint32_t* const first_child = v.first_child;
+  const uint32_t* const child_count = v.child_count;
+  const uint32_t node_count = v.node_count;
+
+  const __m256 ex = _mm256_set1_ps(p.eye[0]), ey = _mm256_set1_ps(p.eye[1]), ez = _mm256_set1_ps(p.eye[2]);
+  const __m256 s_over_tau = _mm256_set1_ps(p.s_over_tau), min_distance = _mm256_set1_ps(kMinDistance);
+  const __m256 zero = _mm256_setzero_ps(), sign = _mm256_set1_ps(-0.f);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i to_lanes = _mm256_setr_epi32(kLaneNode[0], kLaneNode[1], kLaneNode[2], kLaneNode[3], kLaneNode[4],
+                                             kLaneNode[5], kLaneNode[6], kLaneNode[7]);
+  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  const __m256i flag = _mm256_set1_epi32(int(kFlag));
+  const __m256i zero_i = _mm256_setzero_si256(), ones = _mm256_set1_epi32(-1);
+  // Node of each float of a bounds vector (two records of four floats).
+  const __m256i record_node[4] = {_mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1), _mm256_setr_epi32(2, 2, 2, 2, 3, 3, 3, 3),
+                                  _mm256_setr_epi32(4, 4, 4, 4, 5, 5, 5, 5), _mm256_setr_epi32(6, 6, 6, 6, 7, 7, 7, 7)};
+  __m256 plane[24];
+  for (int j = 0; j < 24; ++j) plane[j] = _mm256_set1_ps(p.cull ? p.planes[j] : 0.f);
+
+  while (cur_count) {
+    uint32_t next_count = 0;
+    for (uint32_t i = 0; i < cur_count; ++i) {
+      // One prefetch per run: inside a run the reads are sequential.
+      if (i + kPrefetchDistance < cur_count) {
+        const uint32_t ahead = cur[i + kPrefetchDistance].first;
+        _mm_prefetch(reinterpret_cast<const char*>(bounds + 4 * size_t(ahead)), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(bounds + 4 * size_t(ahead) + 16), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(error + ahead), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(child_count + ahead), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(first_child + ahead), _MM_HINT_T0);
+      }
+      const uint32_t first = cur[i].first, flag_bits = cur[i].count & kFlag;
+      uint32_t end = first + (cur[i].count & kIndex);
+      // Children of consecutive refined nodes are adjacent (breadth-first order): process
+      // them as one run, so that narrow sibling groups (a binary tree's pairs) fill the lanes.
+      while (i + 1 < cur_count && cur[i + 1].first == end && (cur[i + 1].count & kFlag) == flag_bits) {
+        ++i;
+        end += cur[i].count & kIndex;
+      }
+      const bool range_inside = flag_bits != 0;
+      const bool test_planes = p.cull && !range_inside;
+      visited += end - first;
+      for (uint32_t base = first; base < end; base += 8) {
+        const uint32_t lanes = end - base < 8 ? end - base : 8;
+        const __m256i valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(lanes)), lane);
+        const float* b = bounds + 4 * size_t(base);
+        __m256 e, b0, b1, b2, b3;
+        __m256i cc, fc;
+        if (base + 8 <= node_count) {  // lanes past the range read other nodes, ignored below
+          e = _mm256_loadu_ps(error + base);
+          cc = loadu(child_count + base);
+          fc = loadu(first_child + base);
+          b0 = _mm256_loadu_ps(b), b1 = _mm256_loadu_ps(b + 8), b2 = _mm256_loadu_ps(b + 16), b3 = _mm256_loadu_ps(b + 24);
+        } else {  // the arrays end inside this vector: read only the range
+          const __m256i count_v = _mm256_set1_epi32(int(lanes));
+          e = _mm256_maskload_ps(error + base, valid);
+          cc = maskload(child_count + base, valid);
+          fc = maskload(first_child + base, valid);
+          b0 = _mm256_maskload_ps(b, _mm256_cmpgt_epi32(count_v, record_node[0]));
+          b1 = _mm256_maskload_ps(b + 8, _mm256_cmpgt_epi32(count_v, record_node[1]));
+          b2 = _mm256_maskload_ps(b + 16, _mm256_cmpgt_epi32(count_v, record_node[2]));
+          b3 = _mm256_maskload_ps(b + 24, _mm256_cmpgt_epi32(count_v, record_node[3]));
+        }
+        // (x, y, z, r) records -> x, y, z, r vectors in kLaneNode order.
+        const __m256 t0 = _mm256_unpacklo_ps(b0, b1), t1 = _mm256_unpackhi_ps(b0, b1);
+        const __m256 t2 = _mm256_unpacklo_ps(b2, b3), t3 = _mm256_unpackhi_ps(b2, b3);
+        const __m256 x = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+        const __m256 y = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+        const __m256 z = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+        const __m256 r = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+        const __m256 el = _mm256_permutevar8x32_ps(e, to_lanes);
+        const __m256i ccl = _mm256_permutevar8x32_epi32(cc, to_lanes);
+        __m256i keep = _mm256_permutevar8x32_epi32(valid, to_lanes);
+
+        // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2) & (cc != 0).
+        const __m256 q = _mm256_mul_ps(el, s_over_tau);
+        const __m256 dx = _mm256_sub_ps(x, ex), dy = _mm256_sub_ps(y, ey), dz = _mm256_sub_ps(z, ez);
+        const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
+        const __m256 k = _mm256_add_ps(q, r);
+        __m256 refine = _mm256_and_ps(_mm256_cmp_ps(el, zero, _CMP_GT_OQ), _mm256_cmp_ps(q, min_distance, _CMP_GT_OQ));
+        refine = _mm256_and_ps(refine, _mm256_cmp_ps(d2, _mm256_mul_ps(k, k), _CMP_LT_OQ));
+
+        // frustumTest(): culled if outside one plane, inside if no plane cuts the sphere.
+        __m256i inside = range_inside ? ones : zero_i;
+        if (test_planes) {
+          const __m256 neg_r = _mm256_xor_ps(r, sign);
+          __m256 culled = zero, partial = zero;
+          for (int j = 0; j < 6; ++j) {
+            const __m256* q4 = plane + 4 * j;
+            const __m256 dist = _mm256_add_ps(
+                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(q4[0], x), _mm256_mul_ps(q4[1], y)), _mm256_mul_ps(q4[2], z)),
+                q4[3]);
+            culled = _mm256_or_ps(culled, _mm256_cmp_ps(dist, neg_r, _CMP_LT_OQ));
+            partial = _mm256_or_ps(partial, _mm256_cmp_ps(dist, r, _CMP_LT_OQ));
+          }
+          keep = _mm256_andnot_si256(_mm256_castps_si256(culled), keep);
+          inside = _mm256_andnot_si256(_mm256_castps_si256(partial), ones);
+        }
+        const __m256i refine_i =
+            _mm256_and_si256(_mm256_castps_si256(refine), _mm256_andnot_si256(_mm256_cmpeq_epi32(ccl, zero_i), keep));
+        const __m256i select_i = _mm256_andnot_si256(refine_i, keep);
+        const unsigned refined = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(refine_i))];
+        const unsigned selected = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(select_i))];
+
+        // Selected nodes, in index order.
+        const __m256i chosen = _mm256_permutevar8x32_epi32(_mm256_add_epi32(_mm256_set1_epi32(int(base)), lane),
+                                                           compressPermutation(selected));
+        const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
+        if (count + 8 <= capacity) {
+          _mm256_storeu_si256(reinterpret_cast<__m256i*>(nodes + count), chosen);
+        } else {
+          alignas(32) uint32_t tail[8];
+          _mm256_store_si256(reinterpret_cast<__m256i*>(tail), chosen);
+          for (uint32_t c = 0; c < chosen_count; ++c) nodes[count + c] = tail[c];
+        }
+        count += chosen_count;
+
+        // Child ranges of the refined nodes, in index order, with their inside flag.
+        if (refined) {
+          __m256i flags = range_inside ? flag : zero_i;
+          if (test_planes) {
+            const unsigned inside_nodes = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(inside))];
+            const __m256i has = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(int(inside_nodes)), bit), bit);
+            flags = _mm256_and_si256(has, flag);
+          }
+          const __m256i perm = compressPermutation(refined);
+          const __m256i f = _mm256_permutevar8x32_epi32(fc, perm);
+          const __m256i c = _mm256_permutevar8x32_epi32(_mm256_or_si256(cc, flags), perm);
+          const __m256i lo = _mm256_unpacklo_epi32(f, c), hi = _mm256_unpackhi_epi32(f, c);
+          __m256i* dst = reinterpret_cast<__m256i*>(next + next_count);
+          _mm256_storeu_si256(dst, _mm256_permute2x128_si256(lo, hi, 0x20));
+          _mm256_storeu_si256(dst + 1, _mm256_permute2x128_si256(lo, hi, 0x31));
+          next_count += uint32_t(__builtin_popcount(refined));
+        }
+      }
+    }
+    Range* swap = cur;
+    cur = next;
+    next = swap;
+    cur_count = next_count;
+  }
+  out.count = count;
+  out.visited = visited;
+  return Status::Ok;
+}
+
+FAS_RT_TARGET uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p) {
+  const uint32_t count = out.count - out.count % 8;
+  const __m256 tau = _mm256_set1_ps(out.threshold), one = _mm256_set1_ps(1.f), zero = _mm256_setzero_ps();
+  const __m256i no_node = _mm256_set1_epi32(-1);
+  alignas(32) uint32_t node_idx[8], parent_idx[8];
+  // Selected nodes lie anywhere in the arrays: fetch a node's record, error and parent
+  // index 64 entries ahead, and its parent's record and error 32 ahead (the index has
+  // arrived by then).
+  const uint32_t* const nodes = out.nodes;
+  auto prefetchFar = [&](uint32_t k) {
+    const uint32_t m = nodes[k];
+    _mm_prefetch(reinterpret_cast<const char*>(v.bounds + 4 * size_t(m)), _MM_HINT_T0);
+    _mm_prefetch(reinterpret_cast<const char*>(v.error + m), _MM_HINT_T0);
+    _mm_prefetch(reinterpret_cast<const char*>(v.parent + m), _MM_HINT_T0);
+  };
+  auto prefetchNear = [&](uint32_t k) {
+    const uint32_t parent = v.parent[nodes[k]];
+    if (parent == kNoNode) return;
+    _mm_prefetch(reinterpret_cast<const char*>(v.bounds + 4 * size_t(parent)), _MM_HINT_T0);
+    _mm_prefetch(reinterpret_cast<const char*>(v.error + parent), _MM_HINT_T0);
+  };
+  for (uint32_t i = 0; i < count; i += 8) {
+    if (i + 72 <= count)
+      for (uint32_t k = i + 64; k < i + 72; ++k) prefetchFar(k);
+    if (i + 40 <= count && out.morph)
+      for (uint32_t k = i + 32; k < i + 40; ++k) prefetchNear(k);
+    const __m256i n = loadu(out.nodes + i);
+    const __m256i parent = _mm256_i32gather_epi32(reinterpret_cast<const int*>(v.parent), n, 4);
+    if (out.parents) _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.parents + i), parent);
+    if (!out.morph) continue;
+    const __m256i is_root = _mm256_cmpeq_epi32(parent, no_node);
+    const __m256i parent_safe = _mm256_andnot_si256(is_root, parent);  // roots read node 0, unused
+    _mm256_store_si256(reinterpret_cast<__m256i*>(node_idx), n);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(parent_idx), parent_safe);
+    const __m256 pn = projected8(v.bounds, v.error, node_idx, n, p);
+    const __m256 pp = projected8(v.bounds, v.error, parent_idx, parent_safe, p);
+    // As writeMorph: t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
+    // pp <= pn and for roots.
+    __m256 t = _mm256_div_ps(_mm256_sub_ps(pp, tau), _mm256_sub_ps(pp, pn));
+    t = _mm256_and_ps(t, _mm256_cmp_ps(t, zero, _CMP_GE_OQ));
+    t = _mm256_blendv_ps(t, one, _mm256_cmp_ps(t, one, _CMP_GT_OQ));
+    t = _mm256_blendv_ps(one, t, _mm256_cmp_ps(pp, pn, _CMP_GT_OQ));
+    t = _mm256_blendv_ps(t, one, _mm256_castsi256_ps(is_root));
+    _mm256_storeu_ps(out.morph + i, t);
+  }
+  return count;
+}
+
+#undef FAS_RT_TARGET
+#endif
+
+}  // namespace detail
+}  // namespace rt
+}  // namespace fas
