@@ -263,7 +263,7 @@ void benchView(const char* name, const HierarchyView& v) {
   fas::rt::modelBoundingSphere(sphere, v);
   std::vector<uint32_t> targets;
   for (const uint32_t t : {10'000u, 100'000u, 300'000u, 1'000'000u})
-    if (t <= v.leaf_count / 2) targets.push_back(t);
+    if (t < v.leaf_count) targets.push_back(t);  // Igea (1.07M leaves) gets its 1M cut too
   benchHierarchy(name, v, sphere, 2.f * sphere[3], targets);
 }
 }  // namespace
