@@ -1,15 +1,18 @@
-// The from-roots cut evaluated eight nodes at a time with AVX2. x86-64 with GCC or Clang
-// only: the kernel is compiled for AVX2 by a function attribute and chosen at run time
-// (select.cpp), so the library still runs on any x86-64 CPU, and elsewhere the scalar loop
-// does the work.
+// The from-roots cut and the parents / morph factors, eight nodes at a time with AVX2.
+// x86-64 with GCC or Clang only: the kernels are compiled for AVX2 by a function attribute
+// and chosen at run time (select.cpp), so the library still runs on any x86-64 CPU, and
+// elsewhere the scalar loops do the work.
 //
-// Per chunk of up to eight siblings: contiguous loads of error, child count and first child,
-// the bounds transposed from (x, y, z, r) records into four vectors, the refine and frustum
-// tests as in select.cpp (the same float operations in the same order; the runtime is built
-// with -ffp-contract=off, so neither side fuses them into FMA and decisions are
-// bit-identical), then the selected nodes and the refined nodes' child ranges are packed
-// with a lookup-table permute and stored as whole vectors (the output keeps a scalar tail
-// near its end; level lists have kListSlack ranges of room).
+// Cut: a level's consecutive sibling ranges are merged into runs, and each run is taken in
+// chunks of eight: contiguous loads of error, child count and first child, the bounds
+// transposed from (x, y, z, r) records into four vectors, the refine and frustum tests as in
+// select.cpp (the same float operations in the same order; the runtime is built with
+// -ffp-contract=off, so neither side fuses them into FMA and decisions are bit-identical),
+// then the selected nodes and the refined nodes' child ranges are packed with a lookup-table
+// permute and stored as whole vectors (the output keeps a scalar tail near its end; level
+// lists have kListSlack ranges of room).
+// Morph: the projected errors of eight selected nodes and of their parents (records gathered
+// by index and transposed), with the clamps of writeMorph as blends.
 
 #include "select_internal.h"
 
@@ -96,7 +99,11 @@ FAS_RT_TARGET inline __m256 projected8(const float* bounds, const float* error, 
 }  // namespace
 
 bool avx2Available() {
-  static const bool available = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
+  // Checks the OS's AVX state too; __builtin_cpu_init makes it safe before static constructors.
+  static const bool available = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
+  }();
   return available;
 }
 

@@ -665,8 +665,8 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   }
   out.visited = co.visited;
   if (!ok) {
-    // The incremental update overflowed a buffer. With a front of this hierarchy and nested
-    // bounds (validateHierarchy checks both since fuzzing found a file without them) that
+    // The incremental update overflowed a buffer. With nested bounds (validateHierarchy
+    // checks them; fuzzing once found a file without) and a front made by this code, that
     // cannot happen with buffers of selectCutBound entries; it can with an output buffer the
     // caller made shorter, or a front overwritten with duplicates or ancestors. Recompute from
     // the roots instead, which reports a short buffer, and restart the coherent state.
