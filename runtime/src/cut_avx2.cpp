@@ -29,7 +29,9 @@ namespace detail {
 
 bool avx2Available() { return false; }
 // Never called: avx2Available() is false.
-Status cutFromRootsAvx2(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*) { return Status::BadParams; }
+Status cutFromRootsAvx2(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*, uint32_t, bool&) {
+  return Status::BadParams;
+}
 uint32_t writeMorphAvx2(CutOutput&, const HierarchyView&, const Prepared&) { return 0; }
 
 #else
@@ -108,7 +110,7 @@ bool avx2Available() {
 }
 
 FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
-                                      Range* list_b) {
+                                      Range* list_b, uint32_t limit, bool& over_limit) {
   Range* cur = list_a;
   Range* next = list_b;
   cur[0] = Range{0, v.root_count};
@@ -137,7 +139,13 @@ FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, co
   __m256 plane[24];
   for (int j = 0; j < 24; ++j) plane[j] = _mm256_set1_ps(p.cull ? p.planes[j] : 0.f);
 
+  over_limit = false;
   while (cur_count) {
+    if (overLimit(count, cur, cur_count, p.cull, limit)) {
+      over_limit = true;
+      out.visited = visited;
+      return Status::Ok;
+    }
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
       // One prefetch per run: inside a run the reads are sequential.

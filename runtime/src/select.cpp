@@ -174,7 +174,7 @@ Status checkOutput(const CutOutput& out, void* scratch, size_t scratch_bytes, co
 // count (else no per-node capacity test is needed).
 template <bool kFront, bool kCull, bool kChecked>
 Status cutFromRootsT(CutOutput& out, uint32_t* front, uint32_t* front_count, const HierarchyView& v,
-                     const Prepared& p, Range* list_a, Range* list_b) {
+                     const Prepared& p, Range* list_a, Range* list_b, uint32_t limit, bool& over_limit) {
   Range* cur = list_a;
   Range* next = list_b;
   cur[0] = Range{0, v.root_count};
@@ -187,7 +187,13 @@ Status cutFromRootsT(CutOutput& out, uint32_t* front, uint32_t* front_count, con
   const uint32_t* first_child = v.first_child;
   const uint32_t* child_count = v.child_count;
   const float ex = p.eye[0], ey = p.eye[1], ez = p.eye[2], s_over_tau = p.s_over_tau;
+  over_limit = false;
   while (cur_count) {
+    if (detail::overLimit(count, cur, cur_count, kCull, limit)) {
+      over_limit = true;
+      out.visited = visited;
+      return Status::Ok;
+    }
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
       if (i + kPrefetchDistance < cur_count) prefetchRange(v, cur[i + kPrefetchDistance].first);
@@ -239,19 +245,20 @@ Status cutFromRootsT(CutOutput& out, uint32_t* front, uint32_t* front_count, con
 
 std::atomic<bool> g_simd_enabled{true};
 
+// limit and over_limit: see detail::overLimit (kNoLimit: the whole cut).
 template <bool kFront>
 Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, const HierarchyView& v,
-                    const Prepared& p, Range* list_a, Range* list_b) {
+                    const Prepared& p, Range* list_a, Range* list_b, uint32_t limit, bool& over_limit) {
   // With capacity >= leaf_count every write is in bounds (selected nodes are disjoint subtrees).
   const bool checked = out.capacity < v.leaf_count;
   // The common case (no front, full-size output) has a SIMD kernel; the rest stays scalar.
   if (!kFront && !checked && g_simd_enabled.load(std::memory_order_relaxed) && detail::avx2Available())
-    return detail::cutFromRootsAvx2(out, v, p, list_a, list_b);
+    return detail::cutFromRootsAvx2(out, v, p, list_a, list_b, limit, over_limit);
   if (p.cull)
-    return checked ? cutFromRootsT<kFront, true, true>(out, front, front_count, v, p, list_a, list_b)
-                   : cutFromRootsT<kFront, true, false>(out, front, front_count, v, p, list_a, list_b);
-  return checked ? cutFromRootsT<kFront, false, true>(out, front, front_count, v, p, list_a, list_b)
-                 : cutFromRootsT<kFront, false, false>(out, front, front_count, v, p, list_a, list_b);
+    return checked ? cutFromRootsT<kFront, true, true>(out, front, front_count, v, p, list_a, list_b, limit, over_limit)
+                   : cutFromRootsT<kFront, true, false>(out, front, front_count, v, p, list_a, list_b, limit, over_limit);
+  return checked ? cutFromRootsT<kFront, false, true>(out, front, front_count, v, p, list_a, list_b, limit, over_limit)
+                 : cutFromRootsT<kFront, false, false>(out, front, front_count, v, p, list_a, list_b, limit, over_limit);
 }
 
 struct HeapEntry {
@@ -388,13 +395,28 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
   Status s;
   if (params.surfel_budget) {
     if (state) state->count = 0;
-    s = cutWithBudget(out, v, p, params.surfel_budget, static_cast<HeapEntry*>(aligned));
+    // A budget that does not bind leaves the plain cut, so that is tried first (a fraction of
+    // the heap's cost: a budget used as a cap costs little on the frames it does not bind);
+    // only a cut over the budget is redone coarsest-first.
+    // The plain cut stops as soon as it is certain to exceed the budget (a fine threshold with
+    // a binding budget does not pay for its deep levels).
+    Range* list_a = static_cast<Range*>(aligned);
+    bool over = false;
+    s = cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_a + leaves + detail::kListSlack,
+                            params.surfel_budget, over);
+    if (s != Status::Ok || over || out.count > params.surfel_budget) {
+      const uint32_t plain_visited = s == Status::Ok ? out.visited : 0;
+      resetOutput(out, p);
+      s = cutWithBudget(out, v, p, params.surfel_budget, static_cast<HeapEntry*>(aligned));
+      out.visited += plain_visited;
+    }
   } else {
     Range* list_a = static_cast<Range*>(aligned);
     Range* list_b = list_a + leaves + detail::kListSlack;
     uint32_t fronts = 0;
-    s = state ? cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b)
-              : cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b);
+    bool over = false;  // never set without a limit
+    s = state ? cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over)
+              : cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, detail::kNoLimit, over);
     if (state) {
       if (s == Status::Ok) {
         std::swap(state->front, state->spare);

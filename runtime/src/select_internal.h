@@ -56,13 +56,31 @@ inline void prefetchRange(const HierarchyView& v, uint32_t first) {
 #endif
 }
 
+constexpr uint32_t kNoLimit = 0xffffffffu;
+
+// Whether a cut that has selected `count` nodes and has the level list `list` still to
+// process is certain to end with more than `limit` nodes: each node of a range flagged inside
+// the frustum (every range, without culling) will be represented by at least one selected
+// node, its own or a descendant. Checked once per level, so a budget that binds is detected
+// as soon as the pending nodes alone exceed it, long before the leaves of a fine threshold.
+inline bool overLimit(uint32_t count, const Range* list, uint32_t list_count, bool cull, uint32_t limit) {
+  if (limit == kNoLimit) return false;
+  uint64_t lower = count;
+  for (uint32_t i = 0; i < list_count; ++i)
+    if (!cull || (list[i].count & kFlag)) lower += list[i].count & kIndex;
+  return lower > limit;
+}
+
 // The from-roots cut without a budget or a front, with out.capacity >= leaf_count, evaluated
 // eight nodes at a time with AVX2 (cut_avx2.cpp). Same node set, order and `visited` as the
 // scalar loop: the same float operations in the same order (no contraction into FMA), so
 // the decisions are bit-identical. Lists hold leaf_count + kListSlack ranges.
 // Only call when avx2Available().
 bool avx2Available();
-Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b);
+// With limit < kNoLimit the cut stops as soon as it is certain to hold more than `limit`
+// nodes (sets over_limit, returns Ok with an unusable output): see overLimit().
+Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
+                        uint32_t limit, bool& over_limit);
 // writeMorph() of select.cpp (parents and/or morph factors) for the first out.count rounded
 // down to a multiple of 8 entries, bit-identical; returns how many it wrote.
 uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p);

@@ -171,10 +171,13 @@ TEST_CASE("selectCut") {
       REQUIRE(o.count <= p.surfel_budget);
       REQUIRE_FALSE(o.budget_exceeded);
       REQUIRE(checkPartition(v, buf.nodes.data(), o.count, nullptr).ok);
+      const std::vector<uint32_t> budget_nodes = buf.sorted(o);
       const CutOutput free_cut = buf.cut(v, [&] { ViewParams q = p; q.surfel_budget = 0; return q; }());
       if (free_cut.count <= p.surfel_budget) {
-        // Not binding: same cut as without a budget.
+        // Not binding: the same cut as without a budget, at the same threshold.
         REQUIRE_FALSE(o.budget_limited);
+        REQUIRE(o.threshold == p.pixel_error);
+        REQUIRE(budget_nodes == buf.sorted(free_cut));
       } else {
         REQUIRE(o.budget_limited);
         REQUIRE(o.threshold > p.pixel_error);
@@ -185,6 +188,16 @@ TEST_CASE("selectCut") {
         REQUIRE(buf.cut(v, q).count <= o.count);
       }
     }
+  }
+  SECTION("a binding budget with a fine threshold does not pay for the whole fine cut") {
+    // Threshold 0 would select all leaves; the plain cut tried first stops once the pending
+    // nodes alone exceed the budget, so only the top levels and the heap's refinements count.
+    ViewParams p = params(48, 40, 30, 0.f);
+    p.surfel_budget = 200;
+    const CutOutput o = buf.cut(v, p);
+    REQUIRE(o.budget_limited);
+    REQUIRE(o.count <= 200);
+    REQUIRE(o.visited < v.node_count / 8);
   }
   SECTION("a budget below the visible roots returns the roots and says so") {
     ViewParams p = params(30, 20, 50);

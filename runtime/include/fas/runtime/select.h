@@ -26,6 +26,8 @@
 // first refinement that would exceed the budget (Potree's rule). This is the cut of a raised
 // threshold: CutOutput::threshold reports it (the proj of the node left unrefined). The
 // budget is only exceeded when the visible roots alone exceed it (CutOutput::budget_exceeded).
+// A budget that does not bind gives the plain cut at about the plain cut's cost (it is
+// computed first); one that binds costs the plain cut plus the heap's refinement.
 //
 // Morph factors (pop-free transitions). For each selected node n with parent p the renderer
 // draws lerp(surfel(p), surfel(n), t) with
@@ -105,8 +107,8 @@ void setSelectSimd(bool enabled);
 bool selectSimdActive();
 
 // The continuous cut for `params`, from the roots. `view` must have passed validateHierarchy.
-// Output order: level by level from the roots, increasing node index within a level (budget:
-// refinement order). Returns Ok, BadParams, or BufferTooSmall (capacity or scratch too small;
+// Output order: level by level from the roots, increasing node index within a level (a
+// budget that binds: refinement order). Returns Ok, BadParams, or BufferTooSmall (capacity or scratch too small;
 // out.count is then 0).
 Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& params,
                  void* scratch, size_t scratch_bytes);
