@@ -585,7 +585,7 @@ TEST_CASE("selectCut: the SIMD kernels select and morph exactly as the scalar lo
       REQUIRE(std::memcmp(simd.morph.data(), scalar.morph.data(), sizeof(float) * a.count) == 0);
       // Partition of all leaves (culled views are compared above only: this checker's double
       // plane test and the selection's float one may disagree on a sphere touching a plane
-      // within float rounding, as they do on view 15 of the 12-ary hierarchy).
+      // within float rounding, as they did on one view of the 12-ary hierarchy).
       if (!p.frustum_planes) {
         const auto report = checkPartition(v, simd.nodes.data(), a.count, nullptr);
         INFO(report.problem);
