@@ -71,8 +71,8 @@ inline bool overLimit(uint32_t count, const Range* list, uint32_t list_count, bo
   return lower > limit;
 }
 
-// The from-roots cut without a budget or a front, with out.capacity >= leaf_count, evaluated
-// eight nodes at a time with AVX2 (cut_avx2.cpp). Same node set, order and `visited` as the
+// The from-roots threshold cut without a front (plain, or a budget's first attempt), with
+// out.capacity >= leaf_count, evaluated eight nodes at a time with AVX2 (cut_avx2.cpp). Same node set, order and `visited` as the
 // scalar loop: the same float operations in the same order (no contraction into FMA), so
 // the decisions are bit-identical. Lists hold leaf_count + kListSlack ranges.
 // Only call when avx2Available().
