@@ -149,14 +149,8 @@ FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, co
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
       // One prefetch per run: inside a run the reads are sequential.
-      if (i + kPrefetchDistance < cur_count) {
-        const uint32_t ahead = cur[i + kPrefetchDistance].first;
-        _mm_prefetch(reinterpret_cast<const char*>(bounds + 4 * size_t(ahead)), _MM_HINT_T0);
-        _mm_prefetch(reinterpret_cast<const char*>(bounds + 4 * size_t(ahead) + 16), _MM_HINT_T0);
-        _mm_prefetch(reinterpret_cast<const char*>(error + ahead), _MM_HINT_T0);
-        _mm_prefetch(reinterpret_cast<const char*>(child_count + ahead), _MM_HINT_T0);
-        _mm_prefetch(reinterpret_cast<const char*>(first_child + ahead), _MM_HINT_T0);
-      }
+      if (i + kPrefetchDistance < cur_count)
+        prefetchRange(bounds, error, child_count, first_child, cur[i + kPrefetchDistance].first);
       const uint32_t first = cur[i].first, flag_bits = cur[i].count & kFlag;
       uint32_t end = first + (cur[i].count & kIndex);
       // Children of consecutive refined nodes are adjacent (breadth-first order): process

@@ -196,7 +196,8 @@ Status cutFromRootsT(CutOutput& out, uint32_t* front, uint32_t* front_count, con
     }
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
-      if (i + kPrefetchDistance < cur_count) prefetchRange(v, cur[i + kPrefetchDistance].first);
+      if (i + kPrefetchDistance < cur_count)
+        prefetchRange(bounds, error, child_count, first_child, cur[i + kPrefetchDistance].first);
       const uint32_t first = cur[i].first, end = first + (cur[i].count & kIndex);
       const uint32_t inside_range = cur[i].count & kFlag;
       visited += end - first;
@@ -252,7 +253,7 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
   // With capacity >= leaf_count every write is in bounds (selected nodes are disjoint subtrees).
   const bool checked = out.capacity < v.leaf_count;
   // The common case (no front, full-size output) has a SIMD kernel; the rest stays scalar.
-  if (!kFront && !checked && g_simd_enabled.load(std::memory_order_relaxed) && detail::avx2Available())
+  if (!kFront && !checked && selectSimdActive())
     return detail::cutFromRootsAvx2(out, v, p, list_a, list_b, limit, over_limit);
   if (p.cull)
     return checked ? cutFromRootsT<kFront, true, true>(out, front, front_count, v, p, list_a, list_b, limit, over_limit)
@@ -353,8 +354,7 @@ void writeMorph(CutOutput& out, const HierarchyView& v, const Prepared& p) {
   const float tau = out.threshold;
   // Eight at a time with AVX2 where available; the rest (or all) here.
   uint32_t begin = 0;
-  if (g_simd_enabled.load(std::memory_order_relaxed) && detail::avx2Available())
-    begin = detail::writeMorphAvx2(out, v, p);
+  if (selectSimdActive()) begin = detail::writeMorphAvx2(out, v, p);
   // Selected siblings are adjacent in the output (their range is processed in one go), so
   // the parent's projected error is usually the one just computed.
   uint32_t last_parent = kNoNode;
@@ -609,6 +609,13 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   const uint32_t* const in_front = state.front;
   const float* const in_slack = state.slack;
   const uint32_t node_count = v.node_count;
+  // An entry re-evaluated later misses the cache (the front is scattered over the hierarchy):
+  // fetch its node kPrefetchDistance entries ahead. Kept entries never touch the hierarchy.
+  auto prefetchIfDue = [&](uint32_t i) {
+    if (i + kPrefetchDistance >= in_count || (slack_ok && in_slack[i + kPrefetchDistance] - motion > 0.f)) return;
+    const uint32_t ahead = in_front[i + kPrefetchDistance] & kIndex;
+    if (ahead < node_count) prefetchFrontNode(v, ahead);
+  };
   bool ok = true, bad_state = false;
   for (uint32_t i = 0; i < in_count && ok; ++i) {
     if (slack_ok) {
@@ -623,12 +630,7 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
       float* const slack_out = co.slack;
       uint32_t* const nodes_out = out.nodes;
       for (; i < end; ++i) {
-        // An entry re-evaluated later misses the cache (the front is scattered over the
-        // hierarchy): fetch its node while copying the entries before it.
-        if (i + kPrefetchDistance < in_count && !(in_slack[i + kPrefetchDistance] - motion > 0.f)) {
-          const uint32_t ahead = in_front[i + kPrefetchDistance] & kIndex;
-          if (ahead < node_count) prefetchFrontNode(v, ahead);
-        }
+        prefetchIfDue(i);
         const float left = in_slack[i] - motion;
         const uint32_t entry = in_front[i];
         if (!(left > 0.f) || (entry & kIndex) >= node_count) break;
@@ -643,11 +645,7 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
       if (i == in_count) break;
     }
     // Slow path, one entry: it is evaluated (or kept with the capacity checks of put()).
-    // Prefetch only entries that will be evaluated: kept ones never touch the hierarchy.
-    if (i + kPrefetchDistance < in_count && !(slack_ok && in_slack[i + kPrefetchDistance] - motion > 0.f)) {
-      const uint32_t ahead = in_front[i + kPrefetchDistance] & kIndex;
-      if (ahead < node_count) prefetchFrontNode(v, ahead);
-    }
+    prefetchIfDue(i);
     const uint32_t entry = in_front[i];
     const uint32_t n = entry & kIndex;
     if (n >= node_count) {  // the caller's state memory was overwritten

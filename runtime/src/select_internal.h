@@ -46,13 +46,17 @@ inline void prefetchNode(const HierarchyView& v, uint32_t n) {
 #endif
 }
 // A range of siblings is read in full: bounds (often two lines), error, child count and first
-// child.
-inline void prefetchRange(const HierarchyView& v, uint32_t first) {
-  prefetchNode(v, first);
+// child. Takes the arrays, not the view, so that a caller's loop can keep them in registers.
+inline void prefetchRange(const float* bounds, const float* error, const uint32_t* child_count,
+                          const uint32_t* first_child, uint32_t first) {
 #if defined(__GNUC__) || defined(__clang__)
-  __builtin_prefetch(v.bounds + 4 * size_t(first) + 16);
-  __builtin_prefetch(v.child_count + first);
-  __builtin_prefetch(v.first_child + first);
+  __builtin_prefetch(bounds + 4 * size_t(first));
+  __builtin_prefetch(bounds + 4 * size_t(first) + 16);
+  __builtin_prefetch(error + first);
+  __builtin_prefetch(child_count + first);
+  __builtin_prefetch(first_child + first);
+#else
+  (void)bounds, (void)error, (void)child_count, (void)first_child, (void)first;
 #endif
 }
 
