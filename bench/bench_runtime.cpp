@@ -178,7 +178,7 @@ void benchHierarchy(const char* name, const HierarchyView& v, const float center
       q.pixel_error = p.pixel_error * 0.25f;  // finer than the budget allows: the budget binds
       q.surfel_budget = n;
       const CutOutput bo = runCut(b, v, q, false);
-      row("budget (heap)", bestTime([&] { runCut(b, v, q, false); }), bo.count, bo.visited);
+      row("budget (binding)", bestTime([&] { runCut(b, v, q, false); }), bo.count, bo.visited);
       q.pixel_error = p.pixel_error;  // the plain cut fits: the budget does not bind
       const CutOutput fo = runCut(b, v, q, false);
       row("budget (not binding)", bestTime([&] { runCut(b, v, q, false); }), fo.count, fo.visited);

@@ -4,6 +4,7 @@ add_library(fas::runtime ALIAS fas_runtime)
 target_sources(fas_runtime PRIVATE
   src/hierarchy.cpp
   src/select.cpp
+  src/budget.cpp
   src/cut_avx2.cpp
   src/c_api.cpp
 )

@@ -85,7 +85,7 @@ FAS_RT_TARGET inline void loadSpheres(const float* bounds, const uint32_t* idx, 
   r = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
 }
 
-// projected() of select.cpp on eight nodes: e * s / max(|c - eye| - r, kMinDistance).
+// projected() (select_internal.h) on eight nodes: e * s / max(|c - eye| - r, kMinDistance).
 FAS_RT_TARGET inline __m256 projected8(const float* bounds, const float* error, const uint32_t* idx, __m256i idx_v,
                                        const Prepared& p) {
   __m256 x, y, z, r;

@@ -1,6 +1,6 @@
 // Per-view selection on the surfel hierarchy: continuous cut (3D Tiles screen-space error
-// rule with bounding-sphere distance), a Potree-style budgeted refinement (priority queue on
-// projected error), morph factors for pop-free transitions, a frame-coherent update of the
+// rule with bounding-sphere distance), a Potree-style budgeted refinement (its binding case in
+// budget.cpp), morph factors for pop-free transitions, a frame-coherent update of the
 // previous front, and discrete level choice with hysteresis. The rules are stated in
 // select.h; this file only adds the why of the implementation.
 //
@@ -36,6 +36,9 @@ using detail::Prepared;
 using detail::prefetchNode;
 using detail::prefetchRange;
 using detail::Range;
+using detail::frustumTest;
+using detail::needsRefine;
+using detail::projected;
 
 enum class Eval : uint8_t { Select, Refine, Culled };
 
@@ -64,21 +67,6 @@ Status prepare(Prepared& p, const ViewParams& params) {
   return Status::Ok;
 }
 
-// refine(n) <=> proj(n) > threshold <=> max(|c - eye| - r, kMinDistance) < q, q = e s / threshold.
-// For q > kMinDistance that is |c - eye| < q + r, compared squared: no sqrt, no division.
-inline bool needsRefine(const Prepared& p, const HierarchyView& v, uint32_t n) {
-  // Error and bounds decide; child_count is read only for a node that would refine, so a
-  // node that stops touches two arrays, not three.
-  const float e = v.error[n];
-  if (!(e > 0.f)) return false;
-  const float q = e * p.s_over_tau;
-  if (!(q > kMinDistance)) return false;
-  const float* b = v.bounds + 4 * size_t(n);
-  const float dx = b[0] - p.eye[0], dy = b[1] - p.eye[1], dz = b[2] - p.eye[2];
-  const float k = q + b[3];
-  return dx * dx + dy * dy + dz * dz < k * k && v.child_count[n] != 0;
-}
-
 // A front entry that is re-evaluated also reads its child count and its parent.
 inline void prefetchFrontNode(const HierarchyView& v, uint32_t n) {
   prefetchNode(v, n);
@@ -86,18 +74,6 @@ inline void prefetchFrontNode(const HierarchyView& v, uint32_t n) {
   __builtin_prefetch(v.child_count + n);
   __builtin_prefetch(v.parent + n);
 #endif
-}
-
-// 0: outside a plane (culled), 1: intersects, 2: fully inside all planes.
-inline int frustumTest(const Prepared& p, const float* b) {
-  int result = 2;
-  for (int i = 0; i < 6; ++i) {
-    const float* q = p.planes + 4 * i;
-    const float dist = q[0] * b[0] + q[1] * b[1] + q[2] * b[2] + q[3];
-    if (dist < -b[3]) return 0;
-    if (dist < b[3]) result = 1;
-  }
-  return result;
 }
 
 inline Eval evaluate(const Prepared& p, const HierarchyView& v, uint32_t n) {
@@ -129,14 +105,6 @@ inline float decisionMargin(const Prepared& p, const HierarchyView& v, uint32_t 
     margin = std::min(margin, std::fabs(dc - k) - 1e-5f * (dc + k + std::fabs(b[0]) + std::fabs(b[1]) + std::fabs(b[2])));
   }
   return margin;
-}
-
-// proj(n) in pixels (used for morph factors and the budget's priorities).
-inline float projected(const Prepared& p, const HierarchyView& v, uint32_t n) {
-  const float* b = v.bounds + 4 * size_t(n);
-  const float dx = b[0] - p.eye[0], dy = b[1] - p.eye[1], dz = b[2] - p.eye[2];
-  const float d = std::max(std::sqrt(dx * dx + dy * dy + dz * dz) - b[3], kMinDistance);
-  return v.error[n] * p.scale / d;
 }
 
 void* alignUp(void* ptr, size_t align, size_t& bytes) {
@@ -262,92 +230,6 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
                  : cutFromRootsT<kFront, false, false>(out, front, front_count, v, p, list_a, list_b, limit, over_limit);
 }
 
-struct HeapEntry {
-  float key;
-  uint32_t node;
-};
-
-// Max-heap order: larger projected error first, ties by smaller node index (deterministic).
-inline bool before(const HeapEntry& a, const HeapEntry& b) {
-  return a.key > b.key || (a.key == b.key && a.node < b.node);
-}
-
-// A 4-ary heap: half the depth of a binary one, and a node's children share a cache line.
-constexpr uint32_t kHeapArity = 4;
-
-void heapPush(HeapEntry* heap, uint32_t& size, HeapEntry e) {
-  uint32_t i = size++;
-  while (i > 0) {
-    const uint32_t parent = (i - 1) / kHeapArity;
-    if (!before(e, heap[parent])) break;
-    heap[i] = heap[parent];
-    i = parent;
-  }
-  heap[i] = e;
-}
-
-void heapPop(HeapEntry* heap, uint32_t& size) {
-  const HeapEntry last = heap[--size];
-  uint32_t i = 0;
-  for (;;) {
-    const uint32_t first = kHeapArity * i + 1;
-    if (first >= size) break;
-    const uint32_t end = std::min(first + kHeapArity, size);
-    uint32_t best = first;
-    for (uint32_t c = first + 1; c < end; ++c)
-      if (before(heap[c], heap[best])) best = c;
-    if (!before(heap[best], last)) break;
-    heap[i] = heap[best];
-    i = best;
-  }
-  if (size) heap[i] = last;
-}
-
-// Budgeted cut: refine the largest projected error first while the count fits the budget.
-Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget,
-                     HeapEntry* heap) {
-  uint32_t heap_size = 0, count = 0, visited = 0;
-  const uint32_t capacity = out.capacity;
-  // A node that is visible goes to the output if it needs no refinement, else to the heap.
-  auto place = [&](uint32_t n) -> bool {
-    ++visited;
-    if (!needsRefine(p, v, n)) {
-      if (count == capacity) return false;
-      out.nodes[count++] = n;
-    } else {
-      heapPush(heap, heap_size, HeapEntry{projected(p, v, n), n});
-    }
-    return true;
-  };
-  auto visible = [&](uint32_t n) {
-    return !p.cull || frustumTest(p, v.bounds + 4 * size_t(n)) != 0;
-  };
-  for (uint32_t r = 0; r < v.root_count; ++r)
-    if (visible(r) && !place(r)) return Status::BufferTooSmall;
-
-  if (count + heap_size > budget) out.budget_exceeded = true;
-  while (heap_size && !out.budget_exceeded) {
-    const HeapEntry top = heap[0];
-    const uint32_t first = v.first_child[top.node], cc = v.child_count[top.node];
-    uint32_t shown = 0;
-    for (uint32_t c = first; c < first + cc; ++c) shown += visible(c) ? 1u : 0u;
-    // Refining replaces the node by its visible children.
-    if (uint64_t(count) + heap_size - 1 + shown > budget) {
-      out.budget_limited = true;
-      out.threshold = std::max(p.threshold, top.key);
-      break;
-    }
-    heapPop(heap, heap_size);
-    for (uint32_t c = first; c < first + cc; ++c)
-      if (visible(c) && !place(c)) return Status::BufferTooSmall;
-  }
-  if (uint64_t(count) + heap_size > capacity) return Status::BufferTooSmall;
-  for (uint32_t i = 0; i < heap_size; ++i) out.nodes[count++] = heap[i].node;
-  out.count = count;
-  out.visited = visited;
-  return Status::Ok;
-}
-
 // Parents and morph factors of the selected nodes (select.h gives the formula).
 void writeMorph(CutOutput& out, const HierarchyView& v, const Prepared& p) {
   if (!out.parents && !out.morph) return;
@@ -407,7 +289,7 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
     if (s != Status::Ok || over || out.count > params.surfel_budget) {
       const uint32_t plain_visited = s == Status::Ok ? out.visited : 0;
       resetOutput(out, p);
-      s = cutWithBudget(out, v, p, params.surfel_budget, static_cast<HeapEntry*>(aligned));
+      s = detail::cutWithBudget(out, v, p, params.surfel_budget, aligned);
       out.visited += plain_visited;
     }
   } else {
@@ -528,8 +410,8 @@ void frustumPlanesFromMatrix(float planes[24], const float m[16]) {
 uint32_t selectCutBound(const HierarchyView& view) { return view.leaf_count; }
 
 size_t selectScratchBound(const HierarchyView& view) {
-  // Two level lists of leaf_count + kListSlack 8-byte ranges (or one heap of leaf_count 8-byte
-  // entries), plus alignment slack.
+  // Two level lists of leaf_count + kListSlack 8-byte ranges (or, for a binding budget, the
+  // trial list or heap and the bucket chunks: 16 bytes per leaf + 64), plus alignment slack.
   return (size_t(view.leaf_count) + detail::kListSlack) * 16 + 8;
 }
 

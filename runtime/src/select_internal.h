@@ -2,6 +2,8 @@
 // Shared by the selection's translation units (select.cpp and the SIMD kernel): the prepared
 // view, level-list ranges and prefetch helpers. Internal: not installed.
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -24,6 +26,42 @@ struct Prepared {
   float planes[24];    // normalized
 };
 
+// The decision rules of select.h, shared by the cut loops and the budgeted cut.
+// refine(n) <=> proj(n) > threshold <=> max(|c - eye| - r, kMinDistance) < q, q = e s / threshold.
+// For q > kMinDistance that is |c - eye| < q + r, compared squared: no sqrt, no division.
+inline bool needsRefine(const Prepared& p, const HierarchyView& v, uint32_t n) {
+  // Error and bounds decide; child_count is read only for a node that would refine, so a
+  // node that stops touches two arrays, not three.
+  const float e = v.error[n];
+  if (!(e > 0.f)) return false;
+  const float q = e * p.s_over_tau;
+  if (!(q > kMinDistance)) return false;
+  const float* b = v.bounds + 4 * size_t(n);
+  const float dx = b[0] - p.eye[0], dy = b[1] - p.eye[1], dz = b[2] - p.eye[2];
+  const float k = q + b[3];
+  return dx * dx + dy * dy + dz * dz < k * k && v.child_count[n] != 0;
+}
+
+// 0: outside a plane (culled), 1: intersects, 2: fully inside all planes.
+inline int frustumTest(const Prepared& p, const float* b) {
+  int result = 2;
+  for (int i = 0; i < 6; ++i) {
+    const float* q = p.planes + 4 * i;
+    const float dist = q[0] * b[0] + q[1] * b[1] + q[2] * b[2] + q[3];
+    if (dist < -b[3]) return 0;
+    if (dist < b[3]) result = 1;
+  }
+  return result;
+}
+
+// proj(n) in pixels (used for morph factors and the budget's priorities).
+inline float projected(const Prepared& p, const HierarchyView& v, uint32_t n) {
+  const float* b = v.bounds + 4 * size_t(n);
+  const float dx = b[0] - p.eye[0], dy = b[1] - p.eye[1], dz = b[2] - p.eye[2];
+  const float d = std::max(std::sqrt(dx * dx + dy * dy + dz * dz) - b[3], kMinDistance);
+  return v.error[n] * p.scale / d;
+}
+
 // A run of sibling nodes [first, first + count); the top bit of count: all inside the frustum.
 struct Range {
   uint32_t first;
@@ -37,6 +75,13 @@ constexpr uint32_t kListSlack = 8;
 // Level lists are sorted but sparse at depth: fetch a few entries ahead so the loads of
 // error and bounds overlap instead of waiting one by one.
 constexpr uint32_t kPrefetchDistance = 16;
+inline void prefetch(const void* address) {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(address);
+#else
+  (void)address;
+#endif
+}
 inline void prefetchNode(const HierarchyView& v, uint32_t n) {
 #if defined(__GNUC__) || defined(__clang__)
   __builtin_prefetch(v.bounds + 4 * size_t(n));
@@ -85,6 +130,10 @@ bool avx2Available();
 // nodes (sets over_limit, returns Ok with an unusable output): see overLimit().
 Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                         uint32_t limit, bool& over_limit);
+// The budgeted cut of select.h (budget.cpp): `scratch` holds at least 16 * leaf_count + 64
+// bytes, 8-byte aligned. Returns Ok or BufferTooSmall (out.capacity).
+Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget, void* scratch);
+
 // writeMorph() of select.cpp (parents and/or morph factors) for the first out.count rounded
 // down to a multiple of 8 entries, bit-identical; returns how many it wrote.
 uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p);

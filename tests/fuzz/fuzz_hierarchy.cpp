@@ -272,8 +272,11 @@ void select(Bytes& in, const HierarchyView& v) {
     out.morph = morph.data();
     out.capacity = bound;
     const Status s = selectCut(out, v, params, scratch.data(), scratch.size());
-    if (s == Status::Ok) checkCut(v, out);
-    else if (s != Status::BadParams) broken("selectCut failed with enough memory", statusString(s));
+    if (s == Status::Ok) {
+      checkCut(v, out);
+      if (params.surfel_budget && !out.budget_exceeded && out.count > params.surfel_budget)
+        broken("a cut over its budget");
+    } else if (s != Status::BadParams) broken("selectCut failed with enough memory", statusString(s));
     CutOutput coherent = out;
     coherent.count = 0;
     const Status c = selectCutCoherent(coherent, state, v, params, scratch.data(), scratch.size());

@@ -5,3 +5,6 @@ fas_add_test(test_runtime
 fas_add_test(test_runtime_alloc
   SOURCES test_no_alloc.cpp
   LIBS fas::runtime)
+# The budget test's reference repeats the selection's float formulas: no FMA contraction here
+# either, as in the library.
+target_compile_options(test_runtime PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-ffp-contract=off>)

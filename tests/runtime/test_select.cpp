@@ -81,6 +81,108 @@ float projectedError(const HierarchyView& v, const ViewParams& p, uint32_t n) {
   return v.error[n] * fas::rt::projectionScale(p.fov_y, p.viewport_height) / d;
 }
 
+// The budget rule of select.h written the plain way: the threshold cut if it fits the budget,
+// else one max-heap over every pending node. The same float formulas as the library (the test
+// is built without FMA contraction too).
+struct ReferenceBudgetCut {
+  std::vector<uint32_t> nodes;  // sorted
+  float threshold = 0.f;
+  bool limited = false, exceeded = false;
+};
+
+ReferenceBudgetCut referenceBudgetCut(const HierarchyView& v, const ViewParams& params) {
+  const float* eye = params.camera_position;
+  const float s = params.projection_scale != 0.f ? params.projection_scale
+                                                 : fas::rt::projectionScale(params.fov_y, params.viewport_height);
+  const float tau = params.pixel_error;
+  const float s_over_tau = tau > 0.f ? s / tau : INFINITY;
+  float planes[24];
+  if (params.frustum_planes)
+    for (int i = 0; i < 6; ++i) {
+      const float* q = params.frustum_planes + 4 * i;
+      const float len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+      for (int k = 0; k < 4; ++k) planes[4 * i + k] = q[k] / len;
+    }
+  auto visible = [&](uint32_t n) {
+    if (!params.frustum_planes) return true;
+    const float* b = v.bounds + 4 * size_t(n);
+    for (int i = 0; i < 6; ++i) {
+      const float* q = planes + 4 * i;
+      if (q[0] * b[0] + q[1] * b[1] + q[2] * b[2] + q[3] < -b[3]) return false;
+    }
+    return true;
+  };
+  auto refines = [&](uint32_t n) {
+    const float e = v.error[n];
+    if (!(e > 0.f)) return false;
+    const float q = e * s_over_tau;
+    if (!(q > fas::rt::kMinDistance)) return false;
+    const float* b = v.bounds + 4 * size_t(n);
+    const float dx = b[0] - eye[0], dy = b[1] - eye[1], dz = b[2] - eye[2];
+    const float k = q + b[3];
+    return dx * dx + dy * dy + dz * dz < k * k && v.child_count[n] != 0;
+  };
+  auto key = [&](uint32_t n) {
+    const float* b = v.bounds + 4 * size_t(n);
+    const float dx = b[0] - eye[0], dy = b[1] - eye[1], dz = b[2] - eye[2];
+    const float d = std::max(std::sqrt(dx * dx + dy * dy + dz * dz) - b[3], fas::rt::kMinDistance);
+    return v.error[n] * s / d;
+  };
+  ReferenceBudgetCut r;
+  r.threshold = tau;
+  std::vector<uint32_t> stack;
+  for (uint32_t root = v.root_count; root-- > 0;) stack.push_back(root);
+  while (!stack.empty()) {
+    const uint32_t n = stack.back();
+    stack.pop_back();
+    if (!visible(n)) continue;
+    if (!refines(n)) {
+      r.nodes.push_back(n);
+      continue;
+    }
+    for (uint32_t c = v.first_child[n]; c < v.first_child[n] + v.child_count[n]; ++c) stack.push_back(c);
+  }
+  if (r.nodes.size() <= params.surfel_budget) {
+    std::sort(r.nodes.begin(), r.nodes.end());
+    return r;
+  }
+  r.nodes.clear();
+  using Entry = std::pair<float, uint32_t>;
+  auto lower = [](const Entry& a, const Entry& b) {  // std heap: the largest comes first
+    return a.first < b.first || (a.first == b.first && a.second > b.second);
+  };
+  std::vector<Entry> heap;
+  auto place = [&](uint32_t n) {
+    if (!visible(n)) return;
+    if (!refines(n)) {
+      r.nodes.push_back(n);
+    } else {
+      heap.push_back({key(n), n});
+      std::push_heap(heap.begin(), heap.end(), lower);
+    }
+  };
+  for (uint32_t root = 0; root < v.root_count; ++root) place(root);
+  const uint64_t budget = params.surfel_budget;
+  r.exceeded = r.nodes.size() + heap.size() > budget;
+  while (!r.exceeded && !heap.empty()) {
+    const Entry top = heap.front();
+    const uint32_t first = v.first_child[top.second], end = first + v.child_count[top.second];
+    uint64_t shown = 0;
+    for (uint32_t c = first; c < end; ++c) shown += visible(c) ? 1 : 0;
+    if (r.nodes.size() + heap.size() - 1 + shown > budget) {
+      r.limited = true;
+      r.threshold = std::max(tau, top.first);
+      break;
+    }
+    std::pop_heap(heap.begin(), heap.end(), lower);
+    heap.pop_back();
+    for (uint32_t c = first; c < end; ++c) place(c);
+  }
+  for (const Entry& e : heap) r.nodes.push_back(e.second);
+  std::sort(r.nodes.begin(), r.nodes.end());
+  return r;
+}
+
 // SplitMix64 for camera paths.
 struct Rng {
   uint64_t state;
@@ -197,7 +299,7 @@ TEST_CASE("selectCut") {
     const CutOutput o = buf.cut(v, p);
     REQUIRE(o.budget_limited);
     REQUIRE(o.count <= 200);
-    REQUIRE(o.visited < v.node_count / 8);
+    INFO("visited " << o.visited << " of " << v.node_count); REQUIRE(o.visited < v.node_count / 8);
   }
   SECTION("a budget below the visible roots returns the roots and says so") {
     ViewParams p = params(30, 20, 50);
@@ -592,5 +694,164 @@ TEST_CASE("selectCut: the SIMD kernels select and morph exactly as the scalar lo
         REQUIRE(report.ok);
       }
     }
+  }
+}
+
+TEST_CASE("selectCut: a budget gives exactly the cut of one max-heap over all pending nodes") {
+  // The library refines bucket by bucket and uses a heap only where the budget stops; this
+  // compares it with the rule stated plainly, on hierarchies with ties (symmetric grids, equal
+  // errors per level), wide fan-outs, many roots, and buckets larger than the trial's room.
+  Rng rng{91};
+  const uint32_t count = 4000;
+  std::vector<float> positions(3 * count), radii(count);
+  for (uint32_t i = 0; i < count; ++i) {
+    for (int k = 0; k < 3; ++k) positions[3 * i + k] = rng.uniform(0.f, 100.f);
+    radii[i] = rng.uniform(0.1f, 2.f);
+  }
+  std::vector<fas::test::SyntheticHierarchy> hierarchies;
+  hierarchies.push_back(makeGridHierarchy(96, 80, 16, 4.f));
+  hierarchies.push_back(makeGridHierarchy(64, 64, 64, 0.f, false, 6));  // flat, one root: big buckets
+  hierarchies.push_back(makeGridHierarchy(64, 48, 4, 0.f));              // 192 roots
+  hierarchies.push_back(makeGridHierarchy(2, 2, 2, 1.f));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count, 5, 12));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count, 5, 40));
+  // Enough leaves for the full bucket range (smaller hierarchies get fewer buckets, or a heap).
+  const uint32_t large = 40000;
+  std::vector<float> large_positions(3 * large), large_radii(large);
+  for (uint32_t i = 0; i < large; ++i) {
+    for (int k = 0; k < 3; ++k) large_positions[3 * i + k] = rng.uniform(0.f, 300.f);
+    large_radii[i] = rng.uniform(0.1f, 2.f);
+  }
+  hierarchies.push_back(fas::test::makeKdHierarchy(large_positions.data(), large_radii.data(), large, 5, 6));
+  uint64_t limited_views = 0, compared = 0;
+  for (size_t h = 0; h < hierarchies.size(); ++h) {
+    const HierarchyView v = hierarchies[h].view();
+    std::vector<uint8_t> vscratch(fas::rt::validateScratchBound(v.node_count));
+    REQUIRE(fas::rt::validateHierarchy(v, vscratch.data(), vscratch.size()) == Status::Ok);
+    Buffers buf(v);
+    float sphere[4];
+    fas::rt::modelBoundingSphere(sphere, v);
+    for (int view = 0; view < 300; ++view) {
+      const float spread = sphere[3] * (view % 3 == 0 ? 0.5f : view % 3 == 1 ? 2.f : 8.f);
+      glm::vec3 eye(sphere[0] + rng.uniform(-spread, spread), sphere[1] + rng.uniform(-spread, spread),
+                    sphere[2] + rng.uniform(-spread, spread));
+      if (view % 11 == 0) eye = glm::vec3(sphere[0], sphere[1], sphere[2] + spread);  // symmetric: ties
+      const float pixel_error = view % 7 == 0 ? 0.f : std::exp(rng.uniform(-4.f, 2.f));
+      ViewParams p = params(eye.x, eye.y, eye.z, pixel_error);
+      p.surfel_budget = uint32_t(std::exp(rng.uniform(0.f, std::log(float(v.leaf_count) * 1.2f))));
+      if (p.surfel_budget == 0) p.surfel_budget = 1;
+      float planes[24];
+      if (view % 2) {
+        const glm::vec3 target(sphere[0] + rng.uniform(-sphere[3], sphere[3]), sphere[1], sphere[2]);
+        const glm::mat4 vp = glm::perspective(rng.uniform(0.3f, 1.5f), 1.5f, 0.01f, 50.f * sphere[3] + 1.f) *
+                             glm::lookAt(eye, target + glm::vec3(0.f, 0.f, 1e-3f), glm::vec3(0, 0, 1));
+        fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
+        p.frustum_planes = planes;
+      }
+      INFO("hierarchy " << h << ", view " << view << ", budget " << p.surfel_budget);
+      const CutOutput o = buf.cut(v, p, true);
+      const ReferenceBudgetCut r = referenceBudgetCut(v, p);
+      REQUIRE(buf.sorted(o) == r.nodes);
+      REQUIRE(o.budget_limited == r.limited);
+      REQUIRE(o.budget_exceeded == r.exceeded);
+      REQUIRE(o.threshold == r.threshold);
+      limited_views += r.limited ? 1 : 0;
+      ++compared;
+    }
+  }
+  // Most views bind (the budgets are drawn below the leaf count on a log scale).
+  REQUIRE(limited_views > compared / 2);
+}
+
+TEST_CASE("selectCut: a budget keeps a child whose rounded proj exceeds its parent's") {
+  // R (root) -> P, Q;  P -> C, D;  C -> two leaves. R's sphere is P's and its error twice P's,
+  // so proj(P) is exactly proj(R) / 2, on a bucket boundary of the budgeted cut. C touches P's
+  // sphere on the camera's side with P's error, so proj(C) equals proj(P) but for rounding; a
+  // camera is searched where rounding makes it larger. The heap then takes C right after P;
+  // the bucketed cut must not file C in a bucket it has already passed.
+  Rng rng{5};
+  const float s = fas::rt::projectionScale(1.0f, 720.f);
+  fas::test::SyntheticHierarchy h;
+  bool found = false;
+  for (int attempt = 0; attempt < 100000 && !found; ++attempt) {
+    const float delta = rng.uniform(0.01f, 0.5f);
+    float rc = 1.f - delta;
+    while (double(delta) + double(rc) > 1.0) rc = std::nextafter(rc, 0.f);
+    const float eye[3] = {rng.uniform(2.f, 50.f), rng.uniform(-0.3f, 0.3f), rng.uniform(-0.3f, 0.3f)};
+    auto d = [&](float cx, float r) {
+      const float dx = cx - eye[0], dy = -eye[1], dz = -eye[2];
+      return std::max(std::sqrt(dx * dx + dy * dy + dz * dz) - r, fas::rt::kMinDistance);
+    };
+    if (!(1.f * s / d(delta, rc) > 1.f * s / d(0.f, 1.f))) continue;
+    found = true;
+    h.leaf_count = 4;
+    h.root_count = 1;
+    h.parent = {kNoNode, 0, 0, 1, 1, 3, 3};
+    h.first_child = {1, 3, 0, 5, 0, 0, 0};
+    h.child_count = {2, 2, 0, 2, 0, 0, 0};
+    h.step = {4, 3, 0, 2, 0, 0, 0};
+    h.error = {2.f, 1.f, 0.f, 1.f, 0.f, 0.f, 0.f};
+    h.bounds = {0, 0, 0, 1,  0, 0, 0, 1,  -0.5f, 0, 0, 0.4f,  delta, 0, 0, rc,  -0.5f, 0, 0, 0.4f,
+                delta - 0.05f * rc, 0, 0, 0.1f * rc,  delta + 0.05f * rc, 0, 0, 0.1f * rc};
+    const HierarchyView v = h.view();
+    std::vector<uint8_t> vscratch(fas::rt::validateScratchBound(v.node_count));
+    REQUIRE(fas::rt::validateHierarchy(v, vscratch.data(), vscratch.size()) == Status::Ok);
+    Buffers buf(v);
+    ViewParams p = params(eye[0], eye[1], eye[2], 0.f);
+    p.surfel_budget = 3;
+    const CutOutput o = buf.cut(v, p);
+    const ReferenceBudgetCut r = referenceBudgetCut(v, p);
+    REQUIRE(r.nodes == std::vector<uint32_t>{2, 3, 4});  // Q, C, D: C is left unrefined
+    REQUIRE(buf.sorted(o) == r.nodes);
+    REQUIRE(o.threshold == r.threshold);
+  }
+  REQUIRE(found);
+}
+
+TEST_CASE("selectCut: a budget on chains of single children, all in one bucket") {
+  // A chain of single children above a binary tree, every interior node with the same sphere
+  // and error: from far away all of them have the same proj (ties by index decide), and the
+  // trial over that one bucket runs out of room (a chain adds nodes to walk but none to the
+  // cut), so the heap decides.
+  fas::test::SyntheticHierarchy h;
+  const uint32_t chain = 3000, tree_leaves = 1024;  // chain > 2 leaves: more than the trial's room
+  // Nodes: chain 0..chain-1, then a complete binary tree of 2 * tree_leaves - 1 nodes.
+  const uint32_t tree_root = chain - 1, total = chain - 1 + 2 * tree_leaves - 1;
+  h.leaf_count = tree_leaves;
+  h.root_count = 1;
+  h.parent.assign(total, kNoNode);
+  h.first_child.assign(total, 0);
+  h.child_count.assign(total, 0);
+  h.step.assign(total, 0);
+  h.error.assign(total, 0.f);
+  h.bounds.assign(4 * size_t(total), 0.f);
+  for (uint32_t i = 0; i + 1 < chain; ++i) {
+    h.first_child[i] = i + 1, h.child_count[i] = 1, h.parent[i + 1] = i;
+  }
+  for (uint32_t t = 0; t + 1 < tree_leaves; ++t) {  // heap layout below tree_root
+    const uint32_t n = tree_root + t;
+    h.first_child[n] = tree_root + 2 * t + 1, h.child_count[n] = 2;
+    h.parent[tree_root + 2 * t + 1] = h.parent[tree_root + 2 * t + 2] = n;
+  }
+  for (uint32_t n = 0; n < total; ++n) {
+    h.step[n] = total - n;
+    h.bounds[4 * size_t(n) + 3] = 1.f;  // one sphere for all: nested, equal proj
+    if (h.child_count[n]) h.error[n] = 1.f;
+  }
+  const HierarchyView v = h.view();
+  std::vector<uint8_t> vscratch(fas::rt::validateScratchBound(v.node_count));
+  REQUIRE(fas::rt::validateHierarchy(v, vscratch.data(), vscratch.size()) == Status::Ok);
+  Buffers buf(v);
+  for (uint32_t budget : {1u, 2u, 3u, 100u, 777u, 1023u, 1024u, 5000u}) {
+    INFO("budget " << budget);
+    ViewParams p = params(1000.f, 0.f, 0.f, 1e-4f);
+    p.surfel_budget = budget;
+    const CutOutput o = buf.cut(v, p);
+    const ReferenceBudgetCut r = referenceBudgetCut(v, p);
+    REQUIRE(buf.sorted(o) == r.nodes);
+    REQUIRE(o.budget_limited == r.limited);
+    REQUIRE(o.threshold == r.threshold);
+    REQUIRE(o.count == std::min(budget, tree_leaves));
   }
 }

@@ -27,7 +27,9 @@
 // threshold: CutOutput::threshold reports it (the proj of the node left unrefined). The
 // budget is only exceeded when the visible roots alone exceed it (CutOutput::budget_exceeded).
 // A budget that does not bind gives the plain cut at about the plain cut's cost (it is
-// computed first); one that binds costs the plain cut plus the heap's refinement.
+// computed first, and stopped as soon as it is certain to exceed the budget). One that binds
+// gives exactly the cut of a max-heap over all pending nodes, computed with buckets of proj
+// (64 per octave) and a heap only inside the bucket where the budget stops.
 //
 // Morph factors (pop-free transitions). For each selected node n with parent p the renderer
 // draws lerp(surfel(p), surfel(n), t) with
@@ -108,7 +110,8 @@ bool selectSimdActive();
 
 // The continuous cut for `params`, from the roots. `view` must have passed validateHierarchy.
 // Output order: level by level from the roots, increasing node index within a level (a
-// budget that binds: refinement order). Returns Ok, BadParams, or BufferTooSmall (capacity or scratch too small;
+// budget that binds: the nodes that needed no refinement in the order they were reached,
+// then the ones the budget left unrefined). Returns Ok, BadParams, or BufferTooSmall (capacity or scratch too small;
 // out.count is then 0).
 Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& params,
                  void* scratch, size_t scratch_bytes);

@@ -1,0 +1,358 @@
+// The budgeted cut (select.h, "Surfel budget"): refine the largest projected error first,
+// ties by smaller node index, and stop before the first refinement that would exceed the
+// budget. Result: exactly the nodes, threshold and flags of a max-heap over all pending
+// nodes (the plain statement of the rule), without paying a heap operation per node.
+//
+// Pending nodes (visible, needing refinement) wait in buckets of their projected error proj,
+// 64 per octave, from the largest root's proj downwards. A child never has a larger proj than
+// its parent (nested bounds, monotone errors); where rounding says otherwise it joins its
+// parent's bucket, where the heap would also take it next. So the heap's order is: bucket by
+// bucket, and only inside a bucket by proj. Bucket b is taken in two steps:
+//
+//   1. A trial walk over b's closure (its nodes and their descendants that fall in b) sums
+//      the growth of the cut, counting only refinements that add nodes. If the cut plus that
+//      sum stays within the budget, no order of these refinements can exceed it, so the heap
+//      would refine all of them: commit them, in any order (the trial's record of selected
+//      children and of children for later buckets is replayed).
+//   2. Otherwise the budget may stop inside b: b's nodes go into a heap and are refined in
+//      the exact order, children of b into the heap and children of later buckets to their
+//      buckets, until a refinement does not fit (then the cut is: selected nodes, the heap,
+//      all later buckets) or the heap empties (then on to the next bucket).
+//
+// Only the bucket where the budget stops (1/64 octave of proj, a few percent of the cut) pays
+// for heap operations.
+
+#include <algorithm>
+#include <cstring>
+
+#include "select_internal.h"
+
+namespace fas {
+namespace rt {
+namespace detail {
+namespace {
+
+constexpr uint32_t kBucketShift = 17;    // of the float bits: 2^(23 - 17) = 64 buckets per octave
+constexpr uint32_t kBucketCount = 2048;  // 32 octaves; smaller proj share the last bucket
+constexpr uint32_t kEnd = 0xffffffffu;  // no chunk
+
+inline uint32_t floatBits(float x) {
+  uint32_t u;
+  std::memcpy(&u, &x, sizeof(u));
+  return u;
+}
+
+struct HeapEntry {
+  float key;
+  uint32_t node;
+};
+
+// Max-heap order: larger projected error first, ties by smaller node index.
+inline bool before(const HeapEntry& a, const HeapEntry& b) {
+  return a.key > b.key || (a.key == b.key && a.node < b.node);
+}
+
+// A 4-ary heap: half the depth of a binary one, and a node's children share a cache line.
+constexpr uint32_t kHeapArity = 4;
+
+void heapPush(HeapEntry* heap, uint32_t& size, HeapEntry e) {
+  uint32_t i = size++;
+  while (i > 0) {
+    const uint32_t parent = (i - 1) / kHeapArity;
+    if (!before(e, heap[parent])) break;
+    heap[i] = heap[parent];
+    i = parent;
+  }
+  heap[i] = e;
+}
+
+void heapPop(HeapEntry* heap, uint32_t& size) {
+  const HeapEntry last = heap[--size];
+  uint32_t i = 0;
+  for (;;) {
+    const uint32_t first = kHeapArity * i + 1;
+    if (first >= size) break;
+    const uint32_t end = std::min(first + kHeapArity, size);
+    uint32_t best = first;
+    for (uint32_t c = first + 1; c < end; ++c)
+      if (before(heap[c], heap[best])) best = c;
+    if (!before(heap[best], last)) break;
+    heap[i] = heap[best];
+    i = best;
+  }
+  if (size) heap[i] = last;
+}
+
+// Pending nodes, one list per bucket: chunks of 15 node indices (a cache line each) linked
+// newest first, so that filing and walking a bucket reads memory in runs, not node by node.
+// Chunks come from a pool with a free list. Pending nodes are disjoint subtrees (each holds a
+// leaf), so the chunks in use never exceed leaf_count / 15 plus one partly filled chunk per
+// bucket; the bucket count is capped so that the pool always suffices.
+constexpr uint32_t kChunkNodes = 15;
+struct alignas(64) Chunk {
+  uint32_t next;
+  uint32_t nodes[kChunkNodes];
+};
+
+struct Budgeted {
+  const HierarchyView& v;
+  const Prepared& p;
+  CutOutput& out;
+  const uint32_t budget;
+  Chunk* pool = nullptr;
+  uint32_t pool_capacity = 0;
+  uint32_t* work;            // trial walk: closure from the front, record from the back;
+  uint32_t work_capacity;    // or the heap of step 2 (leaf_count entries)
+  HeapEntry* heap;
+  uint32_t heap_size = 0;
+  uint32_t bucket_count;     // <= kBucketCount: what the pool allows (1: a heap alone)
+  uint32_t head[kBucketCount];  // newest chunk of each bucket, or kEnd
+  uint8_t fill[kBucketCount];   // nodes in that newest chunk
+  uint32_t top_bits = 0;     // float bits of the largest root proj: bucket 0 starts there
+  uint32_t pool_used = 0, free_chunk = kEnd;
+  uint32_t count = 0;        // selected nodes in out.nodes
+  uint32_t pending = 0;      // nodes in the buckets and in the heap
+  uint32_t visited = 0;
+
+  // scratch: see cutWithBudget in select_internal.h.
+  Budgeted(CutOutput& o, const HierarchyView& view, const Prepared& prepared, uint32_t b, void* scratch)
+      : v(view), p(prepared), out(o), budget(b) {
+    const uint32_t leaves = v.leaf_count;
+    work = static_cast<uint32_t*>(scratch);
+    work_capacity = 2 * leaves;
+    heap = reinterpret_cast<HeapEntry*>(work);
+    const uintptr_t after = reinterpret_cast<uintptr_t>(work + work_capacity);
+    pool = reinterpret_cast<Chunk*>((after + 63) & ~uintptr_t(63));
+    pool_capacity = uint32_t(size_t(8) * leaves / sizeof(Chunk));
+    const uint32_t needed = (leaves + kChunkNodes - 1) / kChunkNodes;
+    bucket_count = pool_capacity > needed + 1 ? std::min(kBucketCount, pool_capacity - needed) : 1;
+    std::fill(head, head + bucket_count, kEnd);
+    std::fill(fill, fill + bucket_count, uint8_t(0));
+  }
+
+  bool visible(uint32_t n) const { return !p.cull || frustumTest(p, v.bounds + 4 * size_t(n)) != 0; }
+
+  // Bucket of a pending node whose parent is in bucket `floor` (0 for a root).
+  uint32_t bucketOf(float key, uint32_t floor) const {
+    const uint32_t bits = floatBits(key);
+    uint32_t b = bits >= top_bits ? 0u : (top_bits - bits) >> kBucketShift;
+    b = std::max(b, floor);
+    return std::min(b, bucket_count - 1);
+  }
+
+  void push(uint32_t node, uint32_t bucket) {
+    if (head[bucket] == kEnd || fill[bucket] == kChunkNodes) {
+      uint32_t c = free_chunk;
+      if (c != kEnd) {
+        free_chunk = pool[c].next;
+      } else {
+        c = pool_used++;  // < pool_capacity: see Chunk
+      }
+      pool[c].next = head[bucket];
+      head[bucket] = c;
+      fill[bucket] = 0;
+    }
+    pool[head[bucket]].nodes[fill[bucket]++] = node;
+    ++pending;
+  }
+
+  // Calls f(node) for every node of bucket b.
+  template <class F>
+  void forEach(uint32_t b, F&& f) const {
+    uint32_t n = fill[b];
+    for (uint32_t c = head[b]; c != kEnd; c = pool[c].next, n = kChunkNodes)
+      for (uint32_t i = 0; i < n; ++i) f(pool[c].nodes[i]);
+  }
+
+  // Returns bucket b's chunks to the pool; its nodes are no longer pending.
+  void release(uint32_t b) {
+    uint32_t n = fill[b];
+    for (uint32_t c = head[b]; c != kEnd; n = kChunkNodes) {
+      const uint32_t next = pool[c].next;
+      pool[c].next = free_chunk;
+      free_chunk = c;
+      c = next;
+      pending -= n;
+    }
+    head[b] = kEnd;
+  }
+
+  bool select(uint32_t n) {
+    if (count == out.capacity) return false;
+    out.nodes[count++] = n;
+    return true;
+  }
+
+  // A node that needs refinement waits: in the heap when there is one bucket, else in its bucket.
+  void wait(uint32_t n, float key, uint32_t bucket) {
+    if (bucket_count == 1) {
+      heapPush(heap, heap_size, HeapEntry{key, n});
+      ++pending;
+    } else {
+      push(n, bucket);
+    }
+  }
+
+  Status roots() {
+    float top = 0.f;
+    for (uint32_t r = 0; r < v.root_count; ++r)
+      if (visible(r) && needsRefine(p, v, r)) top = std::max(top, projected(p, v, r));
+    top_bits = floatBits(top);
+    for (uint32_t r = 0; r < v.root_count; ++r) {
+      ++visited;
+      if (!visible(r)) continue;
+      if (!needsRefine(p, v, r)) {
+        if (!select(r)) return Status::BufferTooSmall;
+      } else {
+        const float key = projected(p, v, r);
+        wait(r, key, bucketOf(key, 0));
+      }
+    }
+    return Status::Ok;
+  }
+
+  // Step 1. Returns true when bucket b was committed; false when step 2 must decide it.
+  bool trial(uint32_t b, Status& status) {
+    uint32_t closure = 0, record = work_capacity;
+    forEach(b, [&](uint32_t n) { work[closure++] = n; });
+    // Where the room left is smaller than the bucket, refining it will most likely not fit
+    // (a node usually has two or more visible children): skip the trial.
+    if (uint64_t(count) + pending + closure > budget) return false;
+    uint64_t growth = 0;
+    const float* bounds = v.bounds;
+    const float* error = v.error;
+    const uint32_t* first_child = v.first_child;
+    const uint32_t* child_count = v.child_count;
+    for (uint32_t i = 0; i < closure; ++i) {
+      // The closure is in no memory order: fetch ahead, its links first, then the children.
+      if (i + 2 * kPrefetchDistance < closure) {
+        prefetch(first_child + work[i + 2 * kPrefetchDistance]);
+        prefetch(child_count + work[i + 2 * kPrefetchDistance]);
+      }
+      if (i + kPrefetchDistance < closure)
+        prefetchRange(bounds, error, child_count, first_child, first_child[work[i + kPrefetchDistance]]);
+      const uint32_t n = work[i];
+      const uint32_t first = first_child[n], end = first + child_count[n];
+      uint32_t shown = 0;
+      for (uint32_t c = first; c < end; ++c) {
+        ++visited;
+        if (!visible(c)) continue;
+        ++shown;
+        if (closure == record) return false;  // out of room: let the heap decide
+        if (!needsRefine(p, v, c)) {
+          work[--record] = c | kFlag;
+        } else if (bucketOf(projected(p, v, c), b) == b) {
+          work[closure++] = c;
+        } else {
+          work[--record] = c;
+        }
+      }
+      if (shown > 1) growth += shown - 1;
+      if (uint64_t(count) + pending + growth > budget) return false;
+    }
+    // Commit: the closure is refined; its selected children and later-bucket children, in
+    // the order they were met.
+    release(b);
+    for (uint32_t i = work_capacity; i-- > record;) {
+      const uint32_t c = work[i];
+      if (c & kFlag) {
+        if (!select(c & kIndex)) {
+          status = Status::BufferTooSmall;
+          return true;
+        }
+      } else {
+        push(c, bucketOf(projected(p, v, c), b));
+      }
+    }
+    return true;
+  }
+
+  // Step 2 on bucket b, whose nodes are in the heap. Returns true when the budget stopped
+  // (the cut is then complete but for the later buckets), false when the heap ran empty.
+  bool exact(uint32_t b, Status& status) {
+    while (heap_size) {
+      const HeapEntry top = heap[0];
+      const uint32_t first = v.first_child[top.node], end = first + v.child_count[top.node];
+      uint32_t shown = 0;
+      for (uint32_t c = first; c < end; ++c) shown += visible(c) ? 1u : 0u;
+      // Refining replaces the node by its visible children.
+      if (uint64_t(count) + pending - 1 + shown > budget) {
+        out.budget_limited = true;
+        out.threshold = std::max(p.threshold, top.key);
+        for (uint32_t i = 0; i < heap_size; ++i)
+          if (!select(heap[i].node)) status = Status::BufferTooSmall;
+        return true;
+      }
+      heapPop(heap, heap_size);
+      --pending;
+      for (uint32_t c = first; c < end; ++c) {
+        ++visited;
+        if (!visible(c)) continue;
+        if (!needsRefine(p, v, c)) {
+          if (!select(c)) {
+            status = Status::BufferTooSmall;
+            return true;
+          }
+          continue;
+        }
+        const float key = projected(p, v, c);
+        const uint32_t cb = bucketOf(key, b);
+        if (cb == b) {
+          heapPush(heap, heap_size, HeapEntry{key, c});
+          ++pending;
+        } else {
+          push(c, cb);
+        }
+      }
+    }
+    return false;
+  }
+
+  // Moves bucket b's nodes into the (empty) heap.
+  void heapFromBucket(uint32_t b) {
+    forEach(b, [&](uint32_t n) { heapPush(heap, heap_size, HeapEntry{projected(p, v, n), n}); });
+    pending += heap_size;  // they stay pending, now in the heap
+    release(b);
+  }
+
+  Status run() {
+    Status status = roots();
+    if (status != Status::Ok) return status;
+    uint32_t b = 0;
+    bool stopped = false;
+    if (uint64_t(count) + pending > budget) {
+      out.budget_exceeded = true;  // the visible roots alone: they are the cut
+      for (uint32_t i = 0; i < heap_size; ++i)
+        if (!select(heap[i].node)) return Status::BufferTooSmall;
+    } else if (bucket_count == 1) {
+      stopped = exact(0, status);
+    } else {
+      for (; b < bucket_count && !stopped && status == Status::Ok; ++b) {
+        if (head[b] == kEnd || trial(b, status)) continue;
+        heapFromBucket(b);
+        stopped = exact(b, status);
+      }
+    }
+    if (status != Status::Ok) return status;
+    // Whatever is still in a bucket belongs to the cut.
+    for (; b < bucket_count; ++b) {
+      bool fits = true;
+      forEach(b, [&](uint32_t n) { fits = fits && select(n); });
+      if (!fits) return Status::BufferTooSmall;
+    }
+    out.count = count;
+    out.visited = visited;
+    return Status::Ok;
+  }
+};
+
+}  // namespace
+
+Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget, void* scratch) {
+  Budgeted cut(out, v, p, budget, scratch);
+  return cut.run();
+}
+
+}  // namespace detail
+}  // namespace rt
+}  // namespace fas
