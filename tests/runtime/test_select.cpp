@@ -299,7 +299,8 @@ TEST_CASE("selectCut") {
     const CutOutput o = buf.cut(v, p);
     REQUIRE(o.budget_limited);
     REQUIRE(o.count <= 200);
-    INFO("visited " << o.visited << " of " << v.node_count); REQUIRE(o.visited < v.node_count / 8);
+    INFO("visited " << o.visited << " of " << v.node_count);
+    REQUIRE(o.visited < v.node_count / 8);
   }
   SECTION("a budget below the visible roots returns the roots and says so") {
     ViewParams p = params(30, 20, 50);
