@@ -195,6 +195,27 @@ struct Rng {
   }
 };
 
+// Random disks in [0, extent]^3, radii 0.1 to 2, for kd hierarchies.
+struct RandomDisks {
+  std::vector<float> positions, radii;
+};
+RandomDisks randomDisks(Rng& rng, uint32_t count, float extent) {
+  RandomDisks d{std::vector<float>(3 * size_t(count)), std::vector<float>(count)};
+  for (uint32_t i = 0; i < count; ++i) {
+    for (int k = 0; k < 3; ++k) d.positions[3 * size_t(i) + k] = rng.uniform(0.f, extent);
+    d.radii[i] = rng.uniform(0.1f, 2.f);
+  }
+  return d;
+}
+
+// Planes of a random perspective frustum from `eye` towards the model's sphere.
+void randomFrustum(Rng& rng, float planes[24], const glm::vec3& eye, const float sphere[4]) {
+  const glm::vec3 target(sphere[0] + rng.uniform(-sphere[3], sphere[3]), sphere[1], sphere[2]);
+  const glm::mat4 vp = glm::perspective(rng.uniform(0.3f, 1.5f), 1.5f, 0.01f, 50.f * sphere[3] + 1.f) *
+                       glm::lookAt(eye, target + glm::vec3(0.f, 0.f, 1e-3f), glm::vec3(0, 0, 1));
+  fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
+}
+
 }  // namespace
 
 TEST_CASE("selectCut") {
@@ -640,19 +661,17 @@ TEST_CASE("selectCut: the SIMD kernels select and morph exactly as the scalar lo
   // a vector, as the baker's neighborhoods can be).
   Rng rng{77};
   const uint32_t count = 3000;
-  std::vector<float> positions(3 * count), radii(count);
-  for (uint32_t i = 0; i < count; ++i) {
-    for (int k = 0; k < 3; ++k) positions[3 * i + k] = rng.uniform(0.f, 100.f);
-    radii[i] = rng.uniform(0.1f, 2.f);
-  }
+  const RandomDisks disks = randomDisks(rng, count, 100.f);
+  const float* positions = disks.positions.data();
+  const float* radii = disks.radii.data();
   std::vector<fas::test::SyntheticHierarchy> hierarchies;
   hierarchies.push_back(makeGridHierarchy(96, 80, 16, 4.f));
   hierarchies.push_back(makeGridHierarchy(2, 2, 2, 1.f));  // 7 nodes: every vector runs past the arrays
   hierarchies.push_back(makeGridHierarchy(5, 3, 4, 1.f));
-  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count));
-  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count, 5, 12));
-  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count, 5, 40));
-  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), 11, 3, 5));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions, radii, count));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions, radii, count, 5, 12));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions, radii, count, 5, 40));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions, radii, 11, 3, 5));
   for (size_t h = 0; h < hierarchies.size(); ++h) {
     const HierarchyView v = hierarchies[h].view();
     std::vector<uint8_t> vscratch(fas::rt::validateScratchBound(v.node_count));
@@ -669,10 +688,7 @@ TEST_CASE("selectCut: the SIMD kernels select and morph exactly as the scalar lo
       ViewParams p = params(eye.x, eye.y, eye.z, pixel_error);
       float planes[24];
       if (view % 2) {
-        const glm::vec3 target(sphere[0] + rng.uniform(-sphere[3], sphere[3]), sphere[1], sphere[2]);
-        const glm::mat4 vp = glm::perspective(rng.uniform(0.3f, 1.5f), 1.5f, 0.01f, 50.f * sphere[3] + 1.f) *
-                             glm::lookAt(eye, target + glm::vec3(0.f, 0.f, 1e-3f), glm::vec3(0, 0, 1));
-        fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
+        randomFrustum(rng, planes, eye, sphere);
         p.frustum_planes = planes;
       }
       INFO("hierarchy " << h << ", view " << view);
@@ -704,27 +720,22 @@ TEST_CASE("selectCut: a budget gives exactly the cut of one max-heap over all pe
   // errors per level), wide fan-outs, many roots, and buckets larger than the trial's room.
   Rng rng{91};
   const uint32_t count = 4000;
-  std::vector<float> positions(3 * count), radii(count);
-  for (uint32_t i = 0; i < count; ++i) {
-    for (int k = 0; k < 3; ++k) positions[3 * i + k] = rng.uniform(0.f, 100.f);
-    radii[i] = rng.uniform(0.1f, 2.f);
-  }
+  const RandomDisks disks = randomDisks(rng, count, 100.f);
+  const float* positions = disks.positions.data();
+  const float* radii = disks.radii.data();
   std::vector<fas::test::SyntheticHierarchy> hierarchies;
   hierarchies.push_back(makeGridHierarchy(96, 80, 16, 4.f));
   hierarchies.push_back(makeGridHierarchy(64, 64, 64, 0.f, false, 6));  // flat, one root: big buckets
   hierarchies.push_back(makeGridHierarchy(64, 48, 4, 0.f));              // 192 roots
   hierarchies.push_back(makeGridHierarchy(2, 2, 2, 1.f));
-  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count));
-  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count, 5, 12));
-  hierarchies.push_back(fas::test::makeKdHierarchy(positions.data(), radii.data(), count, 5, 40));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions, radii, count));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions, radii, count, 5, 12));
+  hierarchies.push_back(fas::test::makeKdHierarchy(positions, radii, count, 5, 40));
   // Enough leaves for the full bucket range (smaller hierarchies get fewer buckets, or a heap).
   const uint32_t large = 40000;
-  std::vector<float> large_positions(3 * large), large_radii(large);
-  for (uint32_t i = 0; i < large; ++i) {
-    for (int k = 0; k < 3; ++k) large_positions[3 * i + k] = rng.uniform(0.f, 300.f);
-    large_radii[i] = rng.uniform(0.1f, 2.f);
-  }
-  hierarchies.push_back(fas::test::makeKdHierarchy(large_positions.data(), large_radii.data(), large, 5, 6));
+  const RandomDisks large_disks = randomDisks(rng, large, 300.f);
+  hierarchies.push_back(
+      fas::test::makeKdHierarchy(large_disks.positions.data(), large_disks.radii.data(), large, 5, 6));
   uint64_t limited_views = 0, compared = 0;
   for (size_t h = 0; h < hierarchies.size(); ++h) {
     const HierarchyView v = hierarchies[h].view();
@@ -744,10 +755,7 @@ TEST_CASE("selectCut: a budget gives exactly the cut of one max-heap over all pe
       if (p.surfel_budget == 0) p.surfel_budget = 1;
       float planes[24];
       if (view % 2) {
-        const glm::vec3 target(sphere[0] + rng.uniform(-sphere[3], sphere[3]), sphere[1], sphere[2]);
-        const glm::mat4 vp = glm::perspective(rng.uniform(0.3f, 1.5f), 1.5f, 0.01f, 50.f * sphere[3] + 1.f) *
-                             glm::lookAt(eye, target + glm::vec3(0.f, 0.f, 1e-3f), glm::vec3(0, 0, 1));
-        fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
+        randomFrustum(rng, planes, eye, sphere);
         p.frustum_planes = planes;
       }
       INFO("hierarchy " << h << ", view " << view << ", budget " << p.surfel_budget);
