@@ -169,7 +169,8 @@ int main(int argc, char** argv) {
               s.cpu_seconds_neighbors, s.cpu_seconds_initial_costs, s.cpu_seconds_collapse);
   std::printf("  phases (wall): neighbors %.3f s, initial costs %.3f s, collapse loop %.3f s\n", s.seconds_neighbors,
               s.seconds_initial_costs, s.seconds_collapse);
-  std::printf("  coverage guard deferrals %llu\n", (unsigned long long)s.guard_deferrals);
+  std::printf("  coverage guard deferrals %llu, size guard deferrals %llu\n", (unsigned long long)s.guard_deferrals,
+              (unsigned long long)s.size_deferrals);
   std::printf("  collapses %llu, roots %llu, stale pops %llu, re-costs %llu, virtual rebuilds %llu (isolated %llu),\n"
               "  union rule empty %llu, degenerate fits %llu, eq9 samples %llu (hits %.1f%%), zero-cost re-merges %llu\n",
               (unsigned long long)s.collapses, (unsigned long long)s.roots, (unsigned long long)s.stale_pops,

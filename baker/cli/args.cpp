@@ -24,6 +24,8 @@ const char* bakeUsage() {
          "  --order fas|random collapse order: feature-adaptive cost (default) or seeded random\n"
          "  --coverage-guard D merge across more than D degrees of normal only when nothing else is\n"
          "                     left, 0..180, 0 = off as in the paper (default 60)\n"
+         "  --size-guard K     merge into a disk over K times the rms radius of the current surfels\n"
+         "                     only when nothing else is left, 0 = off as in the paper (default 4)\n"
          "  --seed S           seed of the random choices, an unsigned integer (default 1)\n"
          "  --threads T        worker threads, 0 = all cores (default 0); output does not depend on it\n"
          "  --compress         EXT_meshopt_compression + KHR_mesh_quantization (glTF outputs)\n"
@@ -125,7 +127,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       }
     }
     const bool takes_value = name == "--levels" || name == "--ratios" || name == "--alpha" || name == "--order" ||
-                             name == "--coverage-guard" ||
+                             name == "--coverage-guard" || name == "--size-guard" ||
                              name == "--seed" || name == "--threads" || name == "--texture" || name == "--report";
     const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
                          name == "--info" || name == "-h" || name == "--help" || name == "--version";
@@ -167,6 +169,11 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       if (!parseDouble(value, v) || v < 0.0 || v > 180.0)
         return fail("--coverage-guard: expected degrees from 0 to 180, got " + quoted(value));
       a.config.simplify.coverage_guard_deg = float(v);
+    } else if (name == "--size-guard") {
+      double v = 0;
+      if (!parseDouble(value, v) || !(v == 0.0 || (v >= 1.0 && v <= 1e6)))
+        return fail("--size-guard: expected 0 (off) or a factor from 1 to 1e6, got " + quoted(value));
+      a.config.simplify.size_guard = float(v);
     } else if (name == "--order") {
       if (value == "fas") a.config.simplify.order = CollapseOrder::Cost;
       else if (value == "random") a.config.simplify.order = CollapseOrder::Random;

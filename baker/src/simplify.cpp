@@ -47,6 +47,7 @@ SimplifyConfig literalSimplifyConfig() {
   c.literal_radius = true;
   c.refresh_stale_costs = false;
   c.coverage_guard_deg = 0.f;
+  c.size_guard = 0.f;
   return c;
 }
 
@@ -123,8 +124,9 @@ class Simplifier {
   // Indexed binary heap: one entry per queued node (heap_pos_), so removed and re-costed
   // neighborhoods are taken out or moved in place instead of leaving stale entries behind.
   void push(uint32_t node, float cost);
-  // The coverage guard's test: would collapsing i's live members (in members_) exceed the cone?
-  bool exceedsGuard(uint32_t i);
+  // The guards' test on collapsing i's live members (in members_): 0 when it may go, 1 when its
+  // normal cone exceeds the coverage guard's limit, 2 when its disk exceeds the size guard's.
+  int exceedsGuard(uint32_t i);
   RepresentativeOptions representativeOptions() const;
   float coneOf(const float* normal) const;
   void heapRemove(uint32_t node);
@@ -154,8 +156,11 @@ class Simplifier {
   SimplifyStats& st_;
 
   uint32_t n0_ = 0;           // input count
-  bool guard_ = false;        // coverage guard on (Cost order, coverage_guard_deg > 0)
-  float guard_cone_ = 0.f;    // its limit in radians
+  bool guard_ = false;        // a guard on (Cost order, coverage_guard_deg > 0 or size_guard > 0)
+  float guard_cone_ = 0.f;    // the coverage guard's limit in radians (+inf: off)
+  float size_guard_ = 0.f;    // the size guard's factor (0: off)
+  double live_area_ = 0.0;    // sum of r^2 over the live surfels, for the size guard
+  double live_count_ = 0.0;   // number of live surfels
   size_t node_capacity_ = 0;  // what every per-node array is reserved for
   float color_norm_ = 0.f;
   bool has_color_ = true;
@@ -304,7 +309,7 @@ RepresentativeOptions Simplifier::representativeOptions() const {
   return ropt;
 }
 
-bool Simplifier::exceedsGuard(uint32_t i) {
+int Simplifier::exceedsGuard(uint32_t i) {
   // The representative collapse(i) would make now (same members, same step: the same bits),
   // kept for it when the guard lets it through.
   gatherLive(members_, i);
@@ -313,7 +318,8 @@ bool Simplifier::exceedsGuard(uint32_t i) {
   computeRepresentative(r.p, r.nrm, &r.r, r.c, &r.info, arrays(), members_.data(), members_.size(),
                         representativeOptions(), out_.nodeCount() - n0_ + 1);
   r.cone = coneOf(r.nrm);
-  const bool exceeds = r.cone > guard_cone_;
+  int exceeds = r.cone > guard_cone_ ? 1 : 0;
+  if (!exceeds && size_guard_ > 0.f && double(r.r) > size_guard_ * std::sqrt(live_area_ / live_count_)) exceeds = 2;
   r.node = exceeds ? kNone : i;
   return exceeds;
 }
@@ -464,7 +470,10 @@ void Simplifier::collapse(uint32_t i) {
   list_live_.push_back(0);
   rev_head_.push_back(kNone);
 
+  live_area_ += double(r) * r;
+  live_count_ += 1.0 - double(members_.size());
   for (uint32_t m : members_) {
+    live_area_ -= double(sc.radii[m]) * sc.radii[m];
     alive_[m] = 0;
     mark_[m] = mark_member;
     heapRemove(m);
@@ -534,8 +543,12 @@ void Simplifier::run() {
   n0_ = static_cast<uint32_t>(input.size());
   assert(input.size() < kNoParent / 2);
   has_color_ = input.has_color;
-  guard_ = cfg_.order == CollapseOrder::Cost && cfg_.coverage_guard_deg > 0.f;
-  guard_cone_ = cfg_.coverage_guard_deg * float(std::numbers::pi / 180.0);
+  guard_ = cfg_.order == CollapseOrder::Cost && (cfg_.coverage_guard_deg > 0.f || cfg_.size_guard > 0.f);
+  guard_cone_ = cfg_.coverage_guard_deg > 0.f ? cfg_.coverage_guard_deg * float(std::numbers::pi / 180.0) : INFINITY;
+  size_guard_ = cfg_.size_guard > 0.f ? cfg_.size_guard : 0.f;
+  live_count_ = double(n0_);
+  live_area_ = 0.0;
+  for (size_t k = 0; k < input.size(); ++k) live_area_ += double(input.radii[k]) * input.radii[k];
   // Every collapse removes >= 2 live surfels and adds 1, so there are at most 2N - 1 nodes. The
   // forests of the real models have 1.05-1.15 N nodes (meshes and dense scans; a collapse
   // replaces 4-10) and up to 1.7 N (the sven scan: 2-3 per collapse). Reserve 7/6 N and grow
@@ -667,10 +680,10 @@ void Simplifier::run() {
           continue;
         }
       }
-      if (guard_ && !(alive_[i] & kDeferred) && exceedsGuard(i)) {
-        // Coverage guard: behind every neighborhood that stays within the cone; it comes back
+      if (const int guard = guard_ && !(alive_[i] & kDeferred) ? exceedsGuard(i) : 0) {
+        // Coverage or size guard: behind every neighborhood that passes them; it comes back
         // when none is left, or earlier at its new cost if its list changes (which clears the flag).
-        ++st_.guard_deferrals;
+        ++(guard == 1 ? st_.guard_deferrals : st_.size_deferrals);
         alive_[i] |= kDeferred;
         push(i, top.key());
         continue;

@@ -9,10 +9,13 @@
 #include <cstring>
 #include <vector>
 
+#include "common/data.h"
 #include "common/synthetic.h"
 #include "fas/baker/cut.h"
 #include "fas/baker/metrics.h"
 #include "fas/baker/simplify.h"
+#include "fas/baker/surfelize.h"
+#include "fas/formats/model_reader.h"
 #include "simplify_checks.h"
 
 using namespace fas;
@@ -256,5 +259,42 @@ TEST_CASE("simplify", "[simplify]") {
     SimplifyStats st;
     run(s, cfgWith(CollapseOrder::Cost), &st);
     REQUIRE(st.color_normalizer == 0.f);
+  }
+}
+
+TEST_CASE("simplify: the size guard stops the disk runaway on real models", "[simplify][data]") {
+  // Where the coverage guard has deferred the curved neighborhoods (the Duck: eyes, beak, tail)
+  // or the cost sees little curvature (sven's torso at alpha 0.75), flat representatives were
+  // merged again and again into disks ten and more times the rms radius, which stand off the
+  // surface (docs/algorithm.md "Size guard"). Checked at the 5% level, where it showed.
+  struct Case {
+    const char* file;
+    float alpha;
+  };
+  for (const Case c : {Case{"duck/Duck.glb", 0.5f}, Case{"standardcyborg_sven/Expected.ply", 0.75f}}) {
+    FAS_REQUIRE_DATA(c.file);
+    INFO(c.file);
+    InputModel model;
+    ReadReport read;
+    std::string error;
+    REQUIRE(readModel(test::dataPath(c.file), ReadOptions{}, model, read, error));
+    SurfelCloud cloud;
+    SurfelizeReport report;
+    surfelize(cloud, report, model, SurfelizeOptions());
+    SimplifyConfig on = cfgWith(CollapseOrder::Cost), off = on;
+    on.alpha = off.alpha = c.alpha;
+    off.size_guard = 0.f;
+    SimplifyStats st_on;
+    const SurfelHierarchy h_on = run(cloud, on, &st_on), h_off = run(cloud, off);
+    REQUIRE(st_on.size_deferrals > 0);
+    MetricsOptions mo;
+    mo.threads = 1;
+    SurfelSetError e_on, e_off;
+    compareSurfelSets(e_on, cloud, levelCloud(h_on, 0.05), mo);
+    compareSurfelSets(e_off, cloud, levelCloud(h_off, 0.05), mo);
+    CAPTURE(e_on.geo_rms, e_off.geo_rms, e_on.color_rmse, e_off.color_rmse, e_on.coverage);
+    REQUIRE(e_on.geo_rms < 0.9 * e_off.geo_rms);
+    REQUIRE(e_on.color_rmse < 1.02 * e_off.color_rmse);
+    REQUIRE(e_on.coverage >= 0.995);
   }
 }

@@ -253,6 +253,7 @@ TEST_CASE("fas-bake bakes real models") {
     REQUIRE(j["input"]["vertices"] == 45428);
     REQUIRE(j["peak_memory_bytes"].get<uint64_t>() > 0);
     REQUIRE(j["options"]["coverage_guard_deg"] == 60.0);
+    REQUIRE(j["options"]["size_guard"] == 4.0);
     uint64_t total = 0;
     for (const auto& f : j["output"]["files"]) {
       struct stat st;

@@ -56,6 +56,12 @@ struct SimplifyConfig {
   // Such a disk cannot cover the surface it replaces (a sample whose normal is off by more than
   // 60 degrees is not covered, docs/metrics.md). 0 = off (the paper's order; Literal).
   float coverage_guard_deg = 60.f;
+  // [Limit] >= 0, a factor. Size guard (not in the paper; docs/algorithm.md "Size guard"): a
+  // popped neighborhood whose representative's radius would exceed this many times the rms
+  // radius of the live surfels is put back like a coverage-guard deferral. Stops the runaway
+  // where, with the curved regions deferred, flat representatives are merged again and again.
+  // 0 = off (Literal).
+  float size_guard = 4.f;
   // [Limit] bool. true (default): representative color by Eq. 9; false: area-weighted mean.
   bool visibility_color = true;
   // [Limit] >= 0. Worker threads for the neighbor search and the initial costs; 0 = hardware
@@ -78,6 +84,7 @@ struct SimplifyStats {
   uint64_t stale_pops = 0;             // popped entries that were not collapsible (0: the heap is indexed)
   uint64_t cost_refreshes = 0;         // re-queued after a re-cost (refresh_stale_costs)
   uint64_t guard_deferrals = 0;        // put back by the coverage guard (coverage_guard_deg)
+  uint64_t size_deferrals = 0;         // put back by the size guard (size_guard)
   uint64_t collapses_with_virtual = 0; // collapsed neighborhoods that still listed virtual members
   uint64_t removed_members = 0;        // live surfels replaced, over all collapses
   uint64_t virtual_rebuilds = 0;       // B_k rebuilt because all its members became virtual
