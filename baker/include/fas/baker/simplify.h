@@ -54,7 +54,8 @@ struct SimplifyConfig {
   // descendant's by more than this (the node's normal cone, accumulated up the forest) is put
   // back behind every neighborhood that stays within it, and collapsed only when none is left.
   // Such a disk cannot cover the surface it replaces (a sample whose normal is off by more than
-  // 60 degrees is not covered, docs/metrics.md). 0 = off (the paper's order; Literal).
+  // 60 degrees is not covered, docs/metrics.md). 0 = off (with size_guard 0 as well: the
+  // paper's order; Literal).
   float coverage_guard_deg = 60.f;
   // [Limit] >= 0, a factor. Size guard (not in the paper; docs/algorithm.md "Size guard"): a
   // popped neighborhood whose representative's radius would exceed this many times the rms
