@@ -26,6 +26,9 @@ const char* bakeUsage() {
          "                     left, 0..180, 0 = off as in the paper (default 60)\n"
          "  --size-guard K     merge into a disk over K times the rms radius of the current surfels\n"
          "                     only when nothing else is left, 0 = off as in the paper (default 4)\n"
+         "  --guard-release F  let a merge the coverage guard held back go ahead once its disk is at\n"
+         "                     most F times the rms radius of the current surfels, 0..16, 0 = off\n"
+         "                     (default 0); 0.5: lower geometric error at low levels (docs)\n"
          "  --seed S           seed of the random choices, an unsigned integer (default 1)\n"
          "  --threads T        worker threads, 0 = all cores (default 0); output does not depend on it\n"
          "  --compress         EXT_meshopt_compression + KHR_mesh_quantization (glTF outputs)\n"
@@ -127,7 +130,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       }
     }
     const bool takes_value = name == "--levels" || name == "--ratios" || name == "--alpha" || name == "--order" ||
-                             name == "--coverage-guard" || name == "--size-guard" ||
+                             name == "--coverage-guard" || name == "--size-guard" || name == "--guard-release" ||
                              name == "--seed" || name == "--threads" || name == "--texture" || name == "--report";
     const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
                          name == "--info" || name == "-h" || name == "--help" || name == "--version";
@@ -174,6 +177,11 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       if (!parseDouble(value, v) || !(v == 0.0 || (v >= 1.0 && v <= 1e6)))
         return fail("--size-guard: expected 0 (off) or a factor from 1 to 1e6, got " + quoted(value));
       a.config.simplify.size_guard = float(v);
+    } else if (name == "--guard-release") {
+      double v = 0;
+      if (!parseDouble(value, v) || v < 0.0 || v > 16.0)
+        return fail("--guard-release: expected a factor from 0 (off) to 16, got " + quoted(value));
+      a.config.simplify.guard_release = float(v);
     } else if (name == "--order") {
       if (value == "fas") a.config.simplify.order = CollapseOrder::Cost;
       else if (value == "random") a.config.simplify.order = CollapseOrder::Random;

@@ -48,6 +48,7 @@ SimplifyConfig literalSimplifyConfig() {
   c.refresh_stale_costs = false;
   c.coverage_guard_deg = 0.f;
   c.size_guard = 0.f;
+  c.guard_release = 0.f;
   return c;
 }
 
@@ -127,6 +128,12 @@ class Simplifier {
   // The guards' test on collapsing i's live members (in members_): 0 when it may go, 1 when its
   // normal cone exceeds the coverage guard's limit, 2 when its disk exceeds the size guard's.
   int exceedsGuard(uint32_t i);
+  // Whether guard_release lets a merge across the coverage guard's angle into a disk of
+  // `radius` go ahead, with `rms` the rms radius of the live surfels. The same expression
+  // decides in exceedsGuard and releaseDeferred, so a released neighborhood passes the test.
+  bool releasable(float radius, double rms) const {
+    return guard_release_ > 0.f && !(double(radius) > guard_release_ * rms);
+  }
   RepresentativeOptions representativeOptions() const;
   float coneOf(const float* normal) const;
   void heapRemove(uint32_t node);
@@ -161,6 +168,20 @@ class Simplifier {
   float size_guard_ = 0.f;    // the size guard's factor (0: off)
   double live_area_ = 0.0;    // sum of r^2 over the live surfels, for the size guard
   double live_count_ = 0.0;   // number of live surfels
+  float guard_release_ = 0.f; // guard_release (0: off)
+  // Coverage-guard deferrals that guard_release may end, as a heap: the representative's
+  // radius, smallest first (ties by node). An entry whose node is no longer deferred is
+  // dropped; one whose node was deferred again since only ends that deferral early, and the
+  // guard's test at the next pop decides again.
+  struct Released {
+    float radius;
+    uint32_t node;
+  };
+  static bool releasedLater(const Released& a, const Released& b) {
+    return a.radius != b.radius ? a.radius > b.radius : a.node > b.node;
+  }
+  std::vector<Released> releases_;
+  void releaseDeferred();
   size_t node_capacity_ = 0;  // what every per-node array is reserved for
   float color_norm_ = 0.f;
   bool has_color_ = true;
@@ -318,10 +339,33 @@ int Simplifier::exceedsGuard(uint32_t i) {
   computeRepresentative(r.p, r.nrm, &r.r, r.c, &r.info, arrays(), members_.data(), members_.size(),
                         representativeOptions(), out_.nodeCount() - n0_ + 1);
   r.cone = coneOf(r.nrm);
-  int exceeds = r.cone > guard_cone_ ? 1 : 0;
-  if (!exceeds && size_guard_ > 0.f && double(r.r) > size_guard_ * std::sqrt(live_area_ / live_count_)) exceeds = 2;
+  const double rms = std::sqrt(live_area_ / live_count_);
+  int exceeds = 0;
+  if (r.cone > guard_cone_) {
+    if (releasable(r.r, rms)) ++st_.guard_releases;
+    else exceeds = 1;
+  }
+  if (!exceeds && size_guard_ > 0.f && double(r.r) > size_guard_ * rms) exceeds = 2;
   r.node = exceeds ? kNone : i;
   return exceeds;
+}
+
+void Simplifier::releaseDeferred() {
+  // After a collapse, the live surfels' rms radius may have grown past some deferred disks:
+  // those go back among the neighborhoods in cost order (their cost is unchanged, as their
+  // list is, else they would no longer be deferred).
+  const double rms = std::sqrt(live_area_ / live_count_);
+  while (!releases_.empty() && releasable(releases_.front().radius, rms)) {
+    const uint32_t n = releases_.front().node;
+    std::pop_heap(releases_.begin(), releases_.end(), releasedLater);
+    releases_.pop_back();
+    if (!(alive_[n] & kDeferred) || heap_pos_[n] == kNone) continue;
+    alive_[n] &= uint8_t(~kDeferred);
+    const uint32_t k = heap_pos_[n];
+    heap_[k].rank &= ~kDeferredRank;
+    siftUp(k);
+    ++st_.guard_releases;
+  }
 }
 
 void Simplifier::heapRemove(uint32_t node) {
@@ -395,7 +439,7 @@ void Simplifier::notePeak() {
   size_t b = bytesOf(lab_) + bytesOf(cone_) + bytesOf(alive_) + bytesOf(heap_pos_) + bytesOf(mark_) + bytesOf(list_begin_) +
              bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(initial_.begin) + bytesOf(initial_.count) +
              bytesOf(initial_.bytes) + bytesOf(pool_) + peak_extra_ + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
-             grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(rebuild_);
+             bytesOf(releases_) + grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(rebuild_);
   st_.peak_working_bytes = std::max(st_.peak_working_bytes, b);
 }
 
@@ -546,6 +590,7 @@ void Simplifier::run() {
   guard_ = cfg_.order == CollapseOrder::Cost && (cfg_.coverage_guard_deg > 0.f || cfg_.size_guard > 0.f);
   guard_cone_ = cfg_.coverage_guard_deg > 0.f ? cfg_.coverage_guard_deg * float(std::numbers::pi / 180.0) : INFINITY;
   size_guard_ = cfg_.size_guard > 0.f ? cfg_.size_guard : 0.f;
+  guard_release_ = cfg_.guard_release > 0.f && cfg_.coverage_guard_deg > 0.f ? cfg_.guard_release : 0.f;
   live_count_ = double(n0_);
   live_area_ = 0.0;
   for (size_t k = 0; k < input.size(); ++k) live_area_ += double(input.radii[k]) * input.radii[k];
@@ -686,6 +731,10 @@ void Simplifier::run() {
         ++(guard == 1 ? st_.guard_deferrals : st_.size_deferrals);
         alive_[i] |= kDeferred;
         push(i, top.key());
+        if (guard == 1 && guard_release_ > 0.f) {
+          releases_.push_back(Released{pending_.r, i});
+          std::push_heap(releases_.begin(), releases_.end(), releasedLater);
+        }
         continue;
       }
       if (top.key() == 0.f && cfg_.order == CollapseOrder::Cost) {
@@ -694,6 +743,7 @@ void Simplifier::run() {
         if (has_rep) ++st_.zero_cost_remerges;
       }
       collapse(i);
+      if (!releases_.empty()) releaseDeferred();
       if ((st_.collapses & 4095) == 0) notePeak();
       if (ctx_ && st_.collapses >= next_report) {
         next_report += report_every;

@@ -209,17 +209,70 @@ TEST_CASE("simplify", "[simplify]") {
     // Off is the paper's order (Literal turns it off too).
     REQUIRE(literalSimplifyConfig().coverage_guard_deg == 0.f);
   }
+  SECTION("the guard release lets a region of creases merge once its surroundings have grown") {
+    // A sphere whose cap has facet-like normals (each tilted 70 degrees, in a random
+    // direction): every neighborhood there spans more than the coverage guard's 60 degrees, as
+    // on a low-polygon mesh's detailed part. Without the release the cap waits until the rest of
+    // the sphere is done, so a cut holds the cap at full resolution and the rest in large disks
+    // that stray from the curved surface; with it the cap merges once the live surfels' rms
+    // radius has caught up with its disks.
+    SurfelCloud s = test::makeSphere(4000, 1.f);
+    test::Rng rng(7);
+    for (size_t k = 0; k < s.radii.size(); ++k) {
+      float* n = s.normals.data() + 3 * k;
+      if (n[2] < 0.6f) continue;
+      // Tangent basis at n, then tilt by 70 degrees towards a random tangent direction.
+      const float t0[3] = {-n[1], n[0], 0.f};
+      const float l0 = std::sqrt(t0[0] * t0[0] + t0[1] * t0[1]);
+      const float u[3] = {t0[0] / l0, t0[1] / l0, 0.f};
+      const float v[3] = {n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0]};
+      const float phi = rng.uniform(0.f, 6.2831853f), tilt = 70.f * 3.14159265f / 180.f;
+      float m[3];
+      for (int c = 0; c < 3; ++c)
+        m[c] = std::cos(tilt) * n[c] + std::sin(tilt) * (std::cos(phi) * u[c] + std::sin(phi) * v[c]);
+      std::copy(m, m + 3, n);
+    }
+    SimplifyConfig held = cfgWith(CollapseOrder::Cost), released = held;
+    released.guard_release = 1.f;
+    SimplifyStats st_held, st_released;
+    const SurfelHierarchy h_held = run(s, held, &st_held), h_released = run(s, released, &st_released);
+    REQUIRE(st_held.guard_releases == 0);
+    REQUIRE(st_released.guard_releases > 0);
+    auto untouched = [](const SurfelHierarchy& h, double ratio) {
+      std::vector<uint32_t> cut;
+      cutAfterCollapses(cut, h, collapsesForCount(h, size_t(std::lround(ratio * h.leaf_count))));
+      size_t leaves = 0;
+      for (uint32_t n : cut) leaves += n < h.leaf_count;
+      return double(leaves) / double(cut.size());
+    };
+    // Measured: 70% -> 48% of the 20% cut are input surfels; geo rms 35%, 15% and 52% lower.
+    REQUIRE(untouched(h_released, 0.2) < 0.8 * untouched(h_held, 0.2));
+    for (const double ratio : {0.2, 0.1, 0.05}) {
+      SurfelSetError e_held, e_released;
+      MetricsOptions mo;
+      mo.threads = 1;
+      compareSurfelSets(e_held, s, levelCloud(h_held, ratio), mo);
+      compareSurfelSets(e_released, s, levelCloud(h_released, ratio), mo);
+      INFO("ratio " << ratio << ": geo rms held " << e_held.geo_rms << ", released " << e_released.geo_rms);
+      REQUIRE(e_released.geo_rms < 0.95 * e_held.geo_rms);
+    }
+    REQUIRE(defaultSimplifyConfig().guard_release == 0.f);
+    REQUIRE(literalSimplifyConfig().guard_release == 0.f);
+  }
   SECTION("two runs give bit-identical hierarchies, for any thread count") {
     const SurfelCloud s = stripedCube();
-    SimplifyConfig c = cfgWith(CollapseOrder::Cost);
-    const SurfelHierarchy a = run(s, c), b = run(s, c);
-    c.threads = 2;
-    const SurfelHierarchy t2 = run(s, c);
-    c.threads = 0;
-    const SurfelHierarchy t0 = run(s, c);
-    REQUIRE(bitIdentical(a, b));
-    REQUIRE(bitIdentical(a, t2));
-    REQUIRE(bitIdentical(a, t0));
+    for (const float release : {0.f, 1.f}) {  // the guard release's queue too
+      SimplifyConfig c = cfgWith(CollapseOrder::Cost);
+      c.guard_release = release;
+      const SurfelHierarchy a = run(s, c), b = run(s, c);
+      c.threads = 2;
+      const SurfelHierarchy t2 = run(s, c);
+      c.threads = 0;
+      const SurfelHierarchy t0 = run(s, c);
+      REQUIRE(bitIdentical(a, b));
+      REQUIRE(bitIdentical(a, t2));
+      REQUIRE(bitIdentical(a, t0));
+    }
   }
   SECTION("the seed fixes the Random order and the Eq. 9 samples") {
     const SurfelCloud s = stripedCube();
@@ -296,5 +349,36 @@ TEST_CASE("simplify: the size guard stops the disk runaway on real models", "[si
     REQUIRE(e_on.geo_rms < 0.9 * e_off.geo_rms);
     REQUIRE(e_on.color_rmse < 1.02 * e_off.color_rmse);
     REQUIRE(e_on.coverage >= 0.995);
+  }
+}
+
+TEST_CASE("simplify: the guard release keeps the Duck's 5% level from running away", "[simplify][data]") {
+  // The Duck's detailed head spans more than the coverage guard's angle everywhere: held back,
+  // it stays at full resolution while the body is merged into large disks (at 5%, geo rms
+  // 3.4 times the 10% level's). With guard_release 0.5 the head merges once the body's disks
+  // have grown to twice its own (measured: 5% geo rms 2.60e-3 -> 1.02e-3, 20% and 10% 6% and
+  // 12% lower, coverage >= 0.9956 down to 1%).
+  FAS_REQUIRE_DATA("duck/Duck.glb");
+  InputModel model;
+  ReadReport read;
+  std::string error;
+  REQUIRE(readModel(test::dataPath("duck/Duck.glb"), ReadOptions{}, model, read, error));
+  SurfelCloud cloud;
+  SurfelizeReport report;
+  surfelize(cloud, report, model, SurfelizeOptions());
+  SimplifyConfig held = cfgWith(CollapseOrder::Cost), released = held;
+  released.guard_release = 0.5f;
+  SimplifyStats st_released;
+  const SurfelHierarchy h_held = run(cloud, held), h_released = run(cloud, released, &st_released);
+  REQUIRE(st_released.guard_releases > 0);
+  MetricsOptions mo;
+  mo.threads = 1;
+  for (const double ratio : {0.2, 0.1, 0.05, 0.02, 0.01}) {
+    SurfelSetError e_held, e_released;
+    compareSurfelSets(e_held, cloud, levelCloud(h_held, ratio), mo);
+    compareSurfelSets(e_released, cloud, levelCloud(h_released, ratio), mo);
+    CAPTURE(ratio, e_held.geo_rms, e_released.geo_rms, e_released.coverage);
+    REQUIRE(e_released.coverage >= 0.995);
+    if (ratio >= 0.05) REQUIRE(e_released.geo_rms < (ratio == 0.05 ? 0.6 : 1.0) * e_held.geo_rms);
   }
 }

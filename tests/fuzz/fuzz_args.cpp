@@ -74,6 +74,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!(alpha >= 0.f && alpha <= 1.f)) broken("alpha outside [0, 1]");
   const float guard = a.config.simplify.coverage_guard_deg;
   if (!(guard >= 0.f && guard <= 180.f)) broken("coverage guard outside [0, 180] degrees");
+  const float size_guard = a.config.simplify.size_guard;
+  if (!(size_guard == 0.f || (size_guard >= 1.f && size_guard <= 1e6f))) broken("size guard neither 0 nor in [1, 1e6]");
+  const float release = a.config.simplify.guard_release;
+  if (!(release >= 0.f && release <= 16.f)) broken("guard release outside [0, 16]");
   if (!(a.config.levels.error_tolerance_px > 0) || !(a.config.levels.reference_viewport_px > 0))
     broken("level settings not > 0");
   if (fas::cli::bakeUsage() == nullptr) broken("no usage text");

@@ -63,6 +63,13 @@ struct SimplifyConfig {
   // where, with the curved regions deferred, flat representatives are merged again and again.
   // 0 = off (Literal).
   float size_guard = 4.f;
+  // [Limit] >= 0, a factor. Guard release (not in the paper; docs/algorithm.md "Guard
+  // release"): a neighborhood the coverage guard put back goes ahead again, at its cost, once
+  // its representative's radius is at most this many times the rms radius of the live surfels,
+  // so that a region of creases waits only until the surfels around it have grown past its
+  // disk instead of until nothing else is left. 0 = off (default and Literal: the deferral
+  // lasts until nothing else is left or the neighborhood's list changes).
+  float guard_release = 0.f;
   // [Limit] bool. true (default): representative color by Eq. 9; false: area-weighted mean.
   bool visibility_color = true;
   // [Limit] >= 0. Worker threads for the neighbor search and the initial costs; 0 = hardware
@@ -86,6 +93,8 @@ struct SimplifyStats {
   uint64_t cost_refreshes = 0;         // re-queued after a re-cost (refresh_stale_costs)
   uint64_t guard_deferrals = 0;        // put back by the coverage guard (coverage_guard_deg)
   uint64_t size_deferrals = 0;         // put back by the size guard (size_guard)
+  uint64_t guard_releases = 0;         // merges across the coverage guard let through, or deferrals
+                                       // ended, by guard_release
   uint64_t collapses_with_virtual = 0; // collapsed neighborhoods that still listed virtual members
   uint64_t removed_members = 0;        // live surfels replaced, over all collapses
   uint64_t virtual_rebuilds = 0;       // B_k rebuilt because all its members became virtual
