@@ -161,6 +161,11 @@ void benchHierarchy(const char* name, const HierarchyView& v, const float center
                   base * 1e9 / std::max(n, 1u), per / (base * 1e9 / std::max(n, 1u)));
     };
     row("from roots", bestTime([&] { runCut(b, v, p, false); }), n, ref.visited);
+    if (fas::rt::selectKernel() == fas::rt::SelectKernel::Avx512) {  // the AVX2 kernel, for the ratio
+      fas::rt::setSelectKernelLimit(fas::rt::SelectKernel::Avx2);
+      row("from roots, AVX2", bestTime([&] { runCut(b, v, p, false); }), n, ref.visited);
+      fas::rt::setSelectKernelLimit(fas::rt::SelectKernel::Avx512);
+    }
     if (fas::rt::selectSimdActive()) {  // the same cut with the scalar loop, for the ratio
       fas::rt::setSelectSimd(false);
       row("from roots, scalar", bestTime([&] { runCut(b, v, p, false); }), n, ref.visited);
@@ -289,6 +294,9 @@ int main(int argc, char** argv) {
   }
   std::printf("bench_runtime: one thread, thread CPU time; best of repeated runs; ns/surfel = time / selected nodes;\n"
               "baseline = linear pass writing the same number of indices; ratio = ns/surfel / baseline.\n");
+  const fas::rt::SelectKernel kernel = fas::rt::selectKernel();
+  std::printf("from-roots cut kernel: %s\n", kernel == fas::rt::SelectKernel::Avx512 ? "AVX-512"
+                                            : kernel == fas::rt::SelectKernel::Avx2 ? "AVX2" : "scalar");
   {
     const uint32_t side = uint32_t(std::ceil(std::sqrt(double(leaves))));
     const auto a = Clock::now();

@@ -6,6 +6,7 @@ target_sources(fas_runtime PRIVATE
   src/select.cpp
   src/budget.cpp
   src/cut_avx2.cpp
+  src/cut_avx512.cpp
   src/c_api.cpp
 )
 target_include_directories(fas_runtime PUBLIC

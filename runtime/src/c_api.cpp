@@ -11,6 +11,8 @@ using namespace fas::rt;
 
 static_assert(FAS_HIERARCHY_VERSION == kHierarchyVersion, "C and C++ versions differ");
 static_assert(FAS_NO_NODE == kNoNode, "C and C++ sentinels differ");
+static_assert(FAS_SELECT_AVX2 == int(SelectKernel::Avx2) && FAS_SELECT_AVX512 == int(SelectKernel::Avx512),
+              "C and C++ kernel names differ");
 static_assert(int(FAS_BAD_PARAMS) == int(Status::BadParams), "C and C++ status codes differ");
 static_assert(int(FAS_NOT_NESTED) == int(Status::NotNested), "C and C++ status codes differ");
 static_assert(int(FAS_TRUNCATED) == int(Status::Truncated), "C and C++ status codes differ");
@@ -159,6 +161,14 @@ uint32_t fas_select_cut_bound(const fas_hierarchy_view* view) {
 void fas_set_select_simd(int enabled) { setSelectSimd(enabled != 0); }
 
 int fas_select_simd_active(void) { return selectSimdActive() ? 1 : 0; }
+
+void fas_set_select_kernel_limit(int widest) {
+  setSelectKernelLimit(widest <= FAS_SELECT_SCALAR ? SelectKernel::Scalar
+                       : widest == FAS_SELECT_AVX2 ? SelectKernel::Avx2
+                                                   : SelectKernel::Avx512);
+}
+
+int fas_select_kernel(void) { return int(selectKernel()); }
 
 size_t fas_select_scratch_bound(const fas_hierarchy_view* view) {
   return view ? selectScratchBound(toCpp(*view)) : 0;

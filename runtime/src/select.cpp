@@ -212,7 +212,7 @@ Status cutFromRootsT(CutOutput& out, uint32_t* front, uint32_t* front_count, con
   return Status::Ok;
 }
 
-std::atomic<bool> g_simd_enabled{true};
+std::atomic<uint32_t> g_kernel_limit{uint32_t(SelectKernel::Avx512)};
 
 // limit and over_limit: see detail::overLimit (kNoLimit: the whole cut).
 template <bool kFront>
@@ -221,8 +221,11 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
   // With capacity >= leaf_count every write is in bounds (selected nodes are disjoint subtrees).
   const bool checked = out.capacity < v.leaf_count;
   // The common case (no front, full-size output) has a SIMD kernel; the rest stays scalar.
-  if (!kFront && !checked && selectSimdActive())
-    return detail::cutFromRootsAvx2(out, v, p, list_a, list_b, limit, over_limit);
+  if (!kFront && !checked) {
+    const SelectKernel kernel = selectKernel();
+    if (kernel == SelectKernel::Avx512) return detail::cutFromRootsAvx512(out, v, p, list_a, list_b, limit, over_limit);
+    if (kernel == SelectKernel::Avx2) return detail::cutFromRootsAvx2(out, v, p, list_a, list_b, limit, over_limit);
+  }
   if (p.cull)
     return checked ? cutFromRootsT<kFront, true, true>(out, front, front_count, v, p, list_a, list_b, limit, over_limit)
                    : cutFromRootsT<kFront, true, false>(out, front, front_count, v, p, list_a, list_b, limit, over_limit);
@@ -236,7 +239,7 @@ void writeMorph(CutOutput& out, const HierarchyView& v, const Prepared& p) {
   const float tau = out.threshold;
   // Eight at a time with AVX2 where available; the rest (or all) here.
   uint32_t begin = 0;
-  if (selectSimdActive()) begin = detail::writeMorphAvx2(out, v, p);
+  if (selectSimdActive() && detail::avx2Available()) begin = detail::writeMorphAvx2(out, v, p);
   // Selected siblings are adjacent in the output (their range is processed in one go), so
   // the parent's projected error is usually the one just computed.
   uint32_t last_parent = kNoNode;
@@ -415,9 +418,20 @@ size_t selectScratchBound(const HierarchyView& view) {
   return (size_t(view.leaf_count) + detail::kListSlack) * 16 + 8;
 }
 
-void setSelectSimd(bool enabled) { g_simd_enabled.store(enabled, std::memory_order_relaxed); }
+void setSelectSimd(bool enabled) { setSelectKernelLimit(enabled ? SelectKernel::Avx512 : SelectKernel::Scalar); }
 
-bool selectSimdActive() { return g_simd_enabled.load(std::memory_order_relaxed) && detail::avx2Available(); }
+bool selectSimdActive() { return selectKernel() != SelectKernel::Scalar; }
+
+void setSelectKernelLimit(SelectKernel widest) {
+  g_kernel_limit.store(std::min(uint32_t(widest), uint32_t(SelectKernel::Avx512)), std::memory_order_relaxed);
+}
+
+SelectKernel selectKernel() {
+  const uint32_t limit = g_kernel_limit.load(std::memory_order_relaxed);
+  if (limit >= uint32_t(SelectKernel::Avx512) && detail::avx512Available()) return SelectKernel::Avx512;
+  if (limit >= uint32_t(SelectKernel::Avx2) && detail::avx2Available()) return SelectKernel::Avx2;
+  return SelectKernel::Scalar;
+}
 
 Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& params,
                  void* scratch, size_t scratch_bytes) {

@@ -69,8 +69,8 @@ struct Range {
 };
 
 // Room past leaf_count ranges that each level list keeps, so that a SIMD kernel can store a
-// full vector of ranges without a bounds check.
-constexpr uint32_t kListSlack = 8;
+// full vector of ranges without a bounds check (16: the AVX-512 kernel's).
+constexpr uint32_t kListSlack = 16;
 
 // Level lists are sorted but sparse at depth: fetch a few entries ahead so the loads of
 // error and bounds overlap instead of waiting one by one.
@@ -133,6 +133,12 @@ Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& 
 // The budgeted cut of select.h (budget.cpp): `scratch` holds at least 16 * leaf_count + 64
 // bytes, 8-byte aligned. Returns Ok or BufferTooSmall (out.capacity).
 Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget, void* scratch);
+
+// The same cut sixteen nodes at a time with AVX-512 (cut_avx512.cpp), bit-identical too.
+// Only call when avx512Available().
+bool avx512Available();
+Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
+                          uint32_t limit, bool& over_limit);
 
 // writeMorph() of select.cpp (parents and/or morph factors) for the first out.count rounded
 // down to a multiple of 8 entries, bit-identical; returns how many it wrote.

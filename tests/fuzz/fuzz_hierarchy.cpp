@@ -276,6 +276,25 @@ void select(Bytes& in, const HierarchyView& v) {
       checkCut(v, out);
       if (params.surfel_budget && !out.budget_exceeded && out.count > params.surfel_budget)
         broken("a cut over its budget");
+      // Every narrower kernel (AVX2, the scalar loops) gives the same cut, bit for bit.
+      for (const SelectKernel kernel : {SelectKernel::Avx2, SelectKernel::Scalar}) {
+        setSelectKernelLimit(kernel);
+        std::vector<uint32_t> other_nodes(bound), other_parents(bound);
+        std::vector<float> other_morph(bound);
+        CutOutput other = out;
+        other.nodes = other_nodes.data();
+        other.parents = other_parents.data();
+        other.morph = other_morph.data();
+        const Status o = selectCut(other, v, params, scratch.data(), scratch.size());
+        setSelectKernelLimit(SelectKernel::Avx512);
+        if (o != Status::Ok || other.count != out.count || other.visited != out.visited ||
+            other.budget_limited != out.budget_limited || other.budget_exceeded != out.budget_exceeded ||
+            std::memcmp(&other.threshold, &out.threshold, sizeof(float)) != 0 ||
+            std::memcmp(other.nodes, out.nodes, sizeof(uint32_t) * out.count) != 0 ||
+            std::memcmp(other.parents, out.parents, sizeof(uint32_t) * out.count) != 0 ||
+            std::memcmp(other.morph, out.morph, sizeof(float) * out.count) != 0)
+          broken("the selection kernels disagree", kernel == SelectKernel::Avx2 ? "(AVX2)" : "(scalar)");
+      }
     } else if (s != Status::BadParams) broken("selectCut failed with enough memory", statusString(s));
     CutOutput coherent = out;
     coherent.count = 0;

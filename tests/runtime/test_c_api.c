@@ -20,7 +20,7 @@ int fasCApiCheck(void) {
   static const float bounds[20] = {0, 0, 0, 3,  -1, 0, 0, 2,  2, 0, 0, 1,  -2, 0, 0, 1,  0, 0, 0, 1};
   static const float level_error[2] = {0.f, 2.f};
   static const uint32_t level_size[2] = {3, 1};
-  unsigned char scratch[256];
+  unsigned char scratch[512];
   uint32_t nodes[3], parents[3], state_memory[12];
   float morph[3], sphere[4];
   fas_hierarchy_view view;
@@ -84,6 +84,15 @@ int fasCApiCheck(void) {
   CHECK(out.count == 3);
   for (i = 0; i < out.count; ++i) CHECK(child_count[nodes[i]] == 0 && parents[i] == parent[nodes[i]]);
   fas_set_select_simd(1);
+  /* A kernel limit never selects a wider kernel than asked. */
+  fas_set_select_kernel_limit(FAS_SELECT_AVX2);
+  CHECK(fas_select_kernel() <= FAS_SELECT_AVX2);
+  CHECK(fas_select_cut(&out, &view, &params, scratch, sizeof(scratch)) == FAS_OK);
+  CHECK(out.count == 3);
+  fas_set_select_kernel_limit(FAS_SELECT_SCALAR);
+  CHECK(fas_select_kernel() == FAS_SELECT_SCALAR && fas_select_simd_active() == 0);
+  fas_set_select_kernel_limit(FAS_SELECT_AVX512);
+  CHECK(fas_select_kernel() >= FAS_SELECT_SCALAR && fas_select_kernel() <= FAS_SELECT_AVX512);
 
   params.surfel_budget = 2;
   CHECK(fas_select_cut(&out, &view, &params, scratch, sizeof(scratch)) == FAS_OK);

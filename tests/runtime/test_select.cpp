@@ -17,6 +17,7 @@ using fas::rt::CutOutput;
 using fas::rt::CutState;
 using fas::rt::HierarchyView;
 using fas::rt::kNoNode;
+using fas::rt::SelectKernel;
 using fas::rt::Status;
 using fas::rt::ViewParams;
 using fas::test::checkPartition;
@@ -657,6 +658,14 @@ TEST_CASE("selectCut: the SIMD kernels select and morph exactly as the scalar lo
   struct RestoreSimd {
     ~RestoreSimd() { fas::rt::setSelectSimd(true); }
   } restore;
+  // Every kernel this CPU runs: AVX-512 (where present) and AVX2, each against the scalar loop.
+  std::vector<SelectKernel> kernels;
+  for (const SelectKernel k : {SelectKernel::Avx512, SelectKernel::Avx2}) {
+    fas::rt::setSelectKernelLimit(k);
+    if (fas::rt::selectKernel() == k) kernels.push_back(k);
+  }
+  if (std::find(kernels.begin(), kernels.end(), SelectKernel::Avx512) == kernels.end())
+    WARN("no AVX-512 on this CPU: only the AVX2 kernel is compared");
   // Random surfels for kd hierarchies: binary, and fan-outs of 2 to 12 and 2 to 40 (wider than
   // a vector, as the baker's neighborhoods can be).
   Rng rng{77};
@@ -692,23 +701,26 @@ TEST_CASE("selectCut: the SIMD kernels select and morph exactly as the scalar lo
         p.frustum_planes = planes;
       }
       INFO("hierarchy " << h << ", view " << view);
-      fas::rt::setSelectSimd(true);
-      const CutOutput a = simd.cut(v, p, true);
       fas::rt::setSelectSimd(false);
       const CutOutput b = scalar.cut(v, p, true);
-      REQUIRE(a.count == b.count);
-      REQUIRE(a.visited == b.visited);
-      REQUIRE(std::equal(simd.nodes.begin(), simd.nodes.begin() + a.count, scalar.nodes.begin()));
-      REQUIRE(std::equal(simd.parents.begin(), simd.parents.begin() + a.count, scalar.parents.begin()));
-      // Morph factors bit for bit (memcmp: the same floats, not merely equal ones).
-      REQUIRE(std::memcmp(simd.morph.data(), scalar.morph.data(), sizeof(float) * a.count) == 0);
-      // Partition of all leaves (culled views are compared above only: this checker's double
-      // plane test and the selection's float one may disagree on a sphere touching a plane
-      // within float rounding, as they did on one view of the 12-ary hierarchy).
-      if (!p.frustum_planes) {
-        const auto report = checkPartition(v, simd.nodes.data(), a.count, nullptr);
-        INFO(report.problem);
-        REQUIRE(report.ok);
+      for (const SelectKernel kernel : kernels) {
+        INFO("kernel " << (kernel == SelectKernel::Avx512 ? "AVX-512" : "AVX2"));
+        fas::rt::setSelectKernelLimit(kernel);
+        const CutOutput a = simd.cut(v, p, true);
+        REQUIRE(a.count == b.count);
+        REQUIRE(a.visited == b.visited);
+        REQUIRE(std::equal(simd.nodes.begin(), simd.nodes.begin() + a.count, scalar.nodes.begin()));
+        REQUIRE(std::equal(simd.parents.begin(), simd.parents.begin() + a.count, scalar.parents.begin()));
+        // Morph factors bit for bit (memcmp: the same floats, not merely equal ones).
+        REQUIRE(std::memcmp(simd.morph.data(), scalar.morph.data(), sizeof(float) * a.count) == 0);
+        // Partition of all leaves (culled views are compared above only: this checker's double
+        // plane test and the selection's float one may disagree on a sphere touching a plane
+        // within float rounding, as they did on one view of the 12-ary hierarchy).
+        if (!p.frustum_planes) {
+          const auto report = checkPartition(v, simd.nodes.data(), a.count, nullptr);
+          INFO(report.problem);
+          REQUIRE(report.ok);
+        }
       }
     }
   }

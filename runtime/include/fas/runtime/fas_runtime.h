@@ -109,10 +109,16 @@ fas_status fas_validate(const fas_hierarchy_view* view, void* scratch, size_t sc
 fas_status fas_validate_sized(const fas_hierarchy_view* view, const fas_hierarchy_array_sizes* sizes,
                               void* scratch, size_t scratch_bytes);
 
-/* The from-roots cut and the morph factors use AVX2 kernels where the CPU has them; results
- * are bit-identical to the scalar loops. 0 forces the scalar loops in this process. */
+/* The from-roots cut uses an AVX-512 kernel where the CPU has it, else AVX2, and the morph
+ * factors AVX2; results are bit-identical to the scalar loops. fas_set_select_simd(0) forces
+ * the scalar loops in this process; fas_set_select_kernel_limit(FAS_SELECT_AVX2) keeps to AVX2
+ * (e.g. on a CPU where 512-bit code lowers the clock); fas_select_kernel says which cut kernel
+ * runs. */
+enum { FAS_SELECT_SCALAR = 0, FAS_SELECT_AVX2 = 1, FAS_SELECT_AVX512 = 2 };
 void fas_set_select_simd(int enabled);
 int fas_select_simd_active(void);
+void fas_set_select_kernel_limit(int widest);
+int fas_select_kernel(void);
 
 uint32_t fas_select_cut_bound(const fas_hierarchy_view* view);
 size_t fas_select_scratch_bound(const fas_hierarchy_view* view);

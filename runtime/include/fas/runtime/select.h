@@ -43,7 +43,8 @@
 //
 // Costs (measured in bench/bench_runtime.cpp, numbers in docs/runtime.md): the from-roots cut
 // evaluates each visited node once with a few multiply-adds and no sqrt or division (the test
-// is |center - eye|^2 < (error * s / threshold + radius)^2), eight at a time with AVX2;
+// is |center - eye|^2 < (error * s / threshold + radius)^2), sixteen at a time with AVX-512
+// or eight with AVX2;
 // nodes are visited level by level in increasing index order, so memory is read forwards.
 // Morph output costs one sqrt and one division per selected node and its parent.
 
@@ -100,13 +101,18 @@ struct CutOutput {
   uint32_t visited = 0;         // nodes evaluated (a cost measure)
 };
 
-// The from-roots cut without a budget and the parent / morph output run AVX2 kernels on
-// x86-64 CPUs that have them, scalar loops elsewhere (and for outputs shorter than
-// selectCutBound); both give the same nodes in the same order and the same morph factors,
-// bit for bit. setSelectSimd(false) forces the scalar loops in this process (for tests and
-// A/B timing; safe to call at any time); selectSimdActive() says whether the kernels run.
-void setSelectSimd(bool enabled);
+// The from-roots cut without a budget runs an AVX-512 kernel on x86-64 CPUs that have it
+// (F, VL, BW, DQ), else an AVX2 one, and the parent / morph output an AVX2 kernel; scalar
+// loops elsewhere (and for outputs shorter than selectCutBound). All give the same nodes in
+// the same order and the same morph factors, bit for bit. setSelectSimd(false) forces the
+// scalar loops in this process, setSelectKernelLimit(SelectKernel::Avx2) keeps to AVX2 (for
+// tests and A/B timing, or a CPU where 512-bit code lowers the clock; safe to call at any
+// time); selectKernel() says which cut kernel runs, selectSimdActive() whether any SIMD does.
+enum class SelectKernel : uint32_t { Scalar = 0, Avx2 = 1, Avx512 = 2 };
+void setSelectSimd(bool enabled);  // true: setSelectKernelLimit(Avx512), false: (Scalar)
 bool selectSimdActive();
+void setSelectKernelLimit(SelectKernel widest);
+SelectKernel selectKernel();
 
 // The continuous cut for `params`, from the roots. `view` must have passed validateHierarchy.
 // Output order: level by level from the roots, increasing node index within a level (a
