@@ -22,6 +22,7 @@ int fasCApiCheck(void) {
   static const uint32_t level_size[2] = {3, 1};
   unsigned char scratch[512];
   uint32_t nodes[3], parents[3], state_memory[12];
+  int best_kernel;
   float morph[3], sphere[4];
   fas_hierarchy_view view;
   fas_hierarchy_array_sizes sizes;
@@ -84,7 +85,8 @@ int fasCApiCheck(void) {
   CHECK(out.count == 3);
   for (i = 0; i < out.count; ++i) CHECK(child_count[nodes[i]] == 0 && parents[i] == parent[nodes[i]]);
   fas_set_select_simd(1);
-  /* A kernel limit never selects a wider kernel than asked. */
+  /* A kernel limit never selects a wider kernel than asked, and lifting it restores the best. */
+  best_kernel = fas_select_kernel();
   fas_set_select_kernel_limit(FAS_SELECT_AVX2);
   CHECK(fas_select_kernel() <= FAS_SELECT_AVX2);
   CHECK(fas_select_cut(&out, &view, &params, scratch, sizeof(scratch)) == FAS_OK);
@@ -92,7 +94,7 @@ int fasCApiCheck(void) {
   fas_set_select_kernel_limit(FAS_SELECT_SCALAR);
   CHECK(fas_select_kernel() == FAS_SELECT_SCALAR && fas_select_simd_active() == 0);
   fas_set_select_kernel_limit(FAS_SELECT_AVX512);
-  CHECK(fas_select_kernel() >= FAS_SELECT_SCALAR && fas_select_kernel() <= FAS_SELECT_AVX512);
+  CHECK(fas_select_kernel() == best_kernel);
 
   params.surfel_budget = 2;
   CHECK(fas_select_cut(&out, &view, &params, scratch, sizeof(scratch)) == FAS_OK);

@@ -43,9 +43,9 @@
 //
 // Costs (measured in bench/bench_runtime.cpp, numbers in docs/runtime.md): the from-roots cut
 // evaluates each visited node once with a few multiply-adds and no sqrt or division (the test
-// is |center - eye|^2 < (error * s / threshold + radius)^2), sixteen at a time with AVX-512
-// or eight with AVX2;
-// nodes are visited level by level in increasing index order, so memory is read forwards.
+// is |center - eye|^2 < (error * s / threshold + radius)^2), sixteen at a time with AVX-512 or
+// eight with AVX2; nodes are visited level by level in increasing index order, so memory is
+// read forwards.
 // Morph output costs one sqrt and one division per selected node and its parent.
 
 #include <cstddef>
