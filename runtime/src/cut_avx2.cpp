@@ -148,21 +148,12 @@ FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, co
     }
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
-      // One prefetch per run: inside a run the reads are sequential.
-      if (i + kPrefetchDistance < cur_count)
-        prefetchRange(bounds, error, child_count, first_child, cur[i + kPrefetchDistance].first);
-      const uint32_t first = cur[i].first, flag_bits = cur[i].count & kFlag;
-      uint32_t end = first + (cur[i].count & kIndex);
-      // Children of consecutive refined nodes are adjacent (breadth-first order): process
-      // them as one run, so that narrow sibling groups (a binary tree's pairs) fill the lanes.
-      while (i + 1 < cur_count && cur[i + 1].first == end && (cur[i + 1].count & kFlag) == flag_bits) {
-        ++i;
-        end += cur[i].count & kIndex;
-      }
-      const bool range_inside = flag_bits != 0;
+      const Run run = takeRun(cur, cur_count, i, bounds, error, child_count, first_child);
+      const uint32_t end = run.end;
+      const bool range_inside = run.inside;
       const bool test_planes = p.cull && !range_inside;
-      visited += end - first;
-      for (uint32_t base = first; base < end; base += 8) {
+      visited += end - run.first;
+      for (uint32_t base = run.first; base < end; base += 8) {
         const uint32_t lanes = end - base < 8 ? end - base : 8;
         const __m256i valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(lanes)), lane);
         const float* b = bounds + 4 * size_t(base);

@@ -85,19 +85,12 @@ FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const 
     }
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
-      if (i + kPrefetchDistance < cur_count)
-        prefetchRange(bounds, error, child_count, first_child, cur[i + kPrefetchDistance].first);
-      const uint32_t first = cur[i].first, flag_bits = cur[i].count & kFlag;
-      uint32_t end = first + (cur[i].count & kIndex);
-      // Children of consecutive refined nodes are adjacent (breadth-first order): one run.
-      while (i + 1 < cur_count && cur[i + 1].first == end && (cur[i + 1].count & kFlag) == flag_bits) {
-        ++i;
-        end += cur[i].count & kIndex;
-      }
-      const bool range_inside = flag_bits != 0;
+      const Run run = takeRun(cur, cur_count, i, bounds, error, child_count, first_child);
+      const uint32_t end = run.end;
+      const bool range_inside = run.inside;
       const bool test_planes = kCull && !range_inside;
-      visited += end - first;
-      for (uint32_t base = first; base < end; base += 16) {
+      visited += end - run.first;
+      for (uint32_t base = run.first; base < end; base += 16) {
         const uint32_t lanes = end - base < 16 ? end - base : 16;
         const __mmask16 valid = __mmask16((1u << lanes) - 1u);
         const float* b = bounds + 4 * size_t(base);

@@ -105,6 +105,27 @@ inline void prefetchRange(const float* bounds, const float* error, const uint32_
 #endif
 }
 
+// The SIMD kernels' walk over a level list: takes the run starting at list[i] (consecutive
+// ranges with the same inside flag; children of consecutive refined nodes are adjacent in
+// breadth-first order, so narrow sibling groups, a binary tree's pairs, fill the lanes),
+// leaves i on its last range and returns [first, end) and the flag. One prefetch per run:
+// inside a run the reads are sequential.
+struct Run {
+  uint32_t first, end;
+  bool inside;  // all of it inside the frustum
+};
+inline Run takeRun(const Range* list, uint32_t count, uint32_t& i, const float* bounds, const float* error,
+                   const uint32_t* child_count, const uint32_t* first_child) {
+  if (i + kPrefetchDistance < count) prefetchRange(bounds, error, child_count, first_child, list[i + kPrefetchDistance].first);
+  const uint32_t first = list[i].first, flag_bits = list[i].count & kFlag;
+  uint32_t end = first + (list[i].count & kIndex);
+  while (i + 1 < count && list[i + 1].first == end && (list[i + 1].count & kFlag) == flag_bits) {
+    ++i;
+    end += list[i].count & kIndex;
+  }
+  return Run{first, end, flag_bits != 0};
+}
+
 constexpr uint32_t kNoLimit = 0xffffffffu;
 
 // Whether a cut that has selected `count` nodes and has the level list `list` still to
