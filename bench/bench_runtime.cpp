@@ -9,7 +9,10 @@
 // --kd-igea, a kd-split binary hierarchy over the same surfels (fast stand-in); and any baked
 // asset given with --asset (read with the formats asset reader).
 //
-// Usage: bench_runtime [--leaves N] [--no-igea] [--kd-igea] [--data DIR] [--asset FILE]
+// Usage: bench_runtime [--leaves N] [--cuts N,N,...] [--kernel avx512|avx2|scalar] [--no-igea] [--kd-igea]
+//                      [--data DIR] [--asset FILE]
+// (--cuts: the cut sizes to time, default 10000,100000,300000,1000000; --kernel: the widest
+// selection kernel to use, default the widest the CPU has)
 
 #include <algorithm>
 #include <chrono>
@@ -167,9 +170,10 @@ void benchHierarchy(const char* name, const HierarchyView& v, const float center
       fas::rt::setSelectKernelLimit(fas::rt::SelectKernel::Avx512);
     }
     if (fas::rt::selectSimdActive()) {  // the same cut with the scalar loop, for the ratio
+      const fas::rt::SelectKernel kernel = fas::rt::selectKernel();
       fas::rt::setSelectSimd(false);
       row("from roots, scalar", bestTime([&] { runCut(b, v, p, false); }), n, ref.visited);
-      fas::rt::setSelectSimd(true);
+      fas::rt::setSelectKernelLimit(kernel);
     }
     row("from roots + morph", bestTime([&] { runCut(b, v, p, true); }), n, ref.visited);
     {
@@ -258,6 +262,22 @@ HierarchyView viewOf(const fas::BakedAsset& a, std::vector<float>& level_error, 
 }
 #endif
 
+// "10000,300000" -> {10000, 300000}; exits on anything else.
+std::vector<uint32_t> parseCuts(const char* text) {
+  std::vector<uint32_t> cuts;
+  for (const char* s = text; *s;) {
+    char* end = nullptr;
+    const unsigned long long n = std::strtoull(s, &end, 10);
+    if (end == s || n == 0 || n > 0xffffffffull || (*end && *end != ',')) {
+      std::fprintf(stderr, "bench_runtime: --cuts: expected positive counts separated by commas, got '%s'\n", text);
+      std::exit(1);
+    }
+    cuts.push_back(uint32_t(n));
+    s = *end ? end + 1 : end;
+  }
+  return cuts;
+}
+
 bool validView(const HierarchyView& v, const char* name) {
   std::vector<uint8_t> scratch(fas::rt::validateScratchBound(v.node_count));
   const Status s = fas::rt::validateHierarchy(v, scratch.data(), scratch.size());
@@ -265,12 +285,12 @@ bool validView(const HierarchyView& v, const char* name) {
   return s == Status::Ok;
 }
 
-void benchView(const char* name, const HierarchyView& v) {
+void benchView(const char* name, const HierarchyView& v, const std::vector<uint32_t>& cuts) {
   if (!validView(v, name)) return;
   float sphere[4];
   fas::rt::modelBoundingSphere(sphere, v);
   std::vector<uint32_t> targets;
-  for (const uint32_t t : {10'000u, 100'000u, 300'000u, 1'000'000u})
+  for (const uint32_t t : cuts)
     if (t < v.leaf_count) targets.push_back(t);  // Igea (1.07M leaves) gets its 1M cut too
   benchHierarchy(name, v, sphere, 2.f * sphere[3], targets);
 }
@@ -281,14 +301,22 @@ int main(int argc, char** argv) {
   bool igea = true, kd_igea = false;
   std::string asset_path;
   std::string data_dir = FAS_DATA_DIR;
+  std::vector<uint32_t> cuts = {10'000, 100'000, 300'000, 1'000'000};
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--leaves") && i + 1 < argc) leaves = std::strtoull(argv[++i], nullptr, 10);
+    else if (!std::strcmp(argv[i], "--cuts") && i + 1 < argc) cuts = parseCuts(argv[++i]);
+    else if (!std::strcmp(argv[i], "--kernel") && i + 1 < argc && !std::strcmp(argv[i + 1], "avx512"))
+      ++i, fas::rt::setSelectKernelLimit(fas::rt::SelectKernel::Avx512);
+    else if (!std::strcmp(argv[i], "--kernel") && i + 1 < argc && !std::strcmp(argv[i + 1], "avx2"))
+      ++i, fas::rt::setSelectKernelLimit(fas::rt::SelectKernel::Avx2);
+    else if (!std::strcmp(argv[i], "--kernel") && i + 1 < argc && !std::strcmp(argv[i + 1], "scalar"))
+      ++i, fas::rt::setSelectKernelLimit(fas::rt::SelectKernel::Scalar);
     else if (!std::strcmp(argv[i], "--no-igea")) igea = false;
     else if (!std::strcmp(argv[i], "--kd-igea")) kd_igea = true;
     else if (!std::strcmp(argv[i], "--asset") && i + 1 < argc) asset_path = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data_dir = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_runtime [--leaves N] [--no-igea] [--kd-igea] [--data DIR] [--asset FILE]\n");
+      std::fprintf(stderr, "usage: bench_runtime [--leaves N] [--cuts N,N,...] [--kernel avx512|avx2|scalar] [--no-igea] [--kd-igea] [--data DIR] [--asset FILE]\n");
       return 1;
     }
   }
@@ -304,7 +332,7 @@ int main(int argc, char** argv) {
     std::printf("synthetic build: %.2f s, %.1f MB of hierarchy arrays\n", seconds(a, Clock::now()),
                 double(h.nodeCount()) * 36.0 / 1e6);
     const float center[3] = {side * 0.5f, side * 0.5f, 0.f};
-    benchHierarchy("synthetic grid", h.view(), center, float(side), {10'000, 100'000, 300'000, 1'000'000});
+    benchHierarchy("synthetic grid", h.view(), center, float(side), cuts);
   }
   if (igea) {
     const std::string path = data_dir + "/igea/igea.ply";
@@ -327,7 +355,7 @@ int main(int argc, char** argv) {
       const auto h = fas::test::makeKdHierarchy(surfels.positions.data(), surfels.radii.data(),
                                                 uint32_t(surfels.size()));
       std::printf("\nIgea: %zu surfels (surfelize + kd hierarchy %.2f s)\n", surfels.size(), seconds(a, Clock::now()));
-      benchView("Igea surfels, kd hierarchy (stand-in)", h.view());
+      benchView("Igea surfels, kd hierarchy (stand-in)", h.view(), cuts);
     }
 #ifdef FAS_BENCH_HAS_BAKE
     else {
@@ -338,7 +366,7 @@ int main(int argc, char** argv) {
       std::printf("\nIgea: %zu surfels (surfelize + simplify + bake %.1f s)\n", surfels.size(), seconds(a, Clock::now()));
       std::vector<float> le;
       std::vector<uint32_t> ls;
-      benchView("Igea surfels, baked collapse hierarchy", viewOf(baked, le, ls));
+      benchView("Igea surfels, baked collapse hierarchy", viewOf(baked, le, ls), cuts);
     }
 #endif
   }
@@ -353,7 +381,7 @@ int main(int argc, char** argv) {
       std::printf("\n%s\n", error.c_str());
       return 2;
     }
-    benchView(asset_path.c_str(), read.view());
+    benchView(asset_path.c_str(), read.view(), cuts);
 #endif
   }
   return 0;

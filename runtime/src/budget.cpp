@@ -21,6 +21,26 @@
 //
 // Only the bucket where the budget stops (1/64 octave of proj, a few percent of the cut) pays
 // for heap operations.
+//
+// Fast start (the SIMD kernels only). The buckets hold nodes in no memory order, so on a large
+// hierarchy most of the loop above waits for memory (21 ns per visited node on the 10M-leaf
+// grid). But the loop's state when it reaches a bucket B is simple: every pending node of an
+// earlier bucket has been refined, so the selected nodes are those that need no refinement
+// below a refined parent, and the pending ones are those whose bucket is B or later. Two
+// SIMD passes over the nodes in memory order (BucketPass; cut_avx512.cpp, cut_avx2.cpp) build
+// that state directly:
+//   1. Counting: refine every node whose bucket is below a cap, adding child_count - 1 to a
+//      histogram per bucket. Once the histogram's prefix exceeds the budget the cap drops to
+//      that bucket (firstOver): the heap refines every bucket before it (their refinements fit
+//      even counted high, culled children included), so it cannot stop earlier. At the end the
+//      histogram is complete below the cap, and the start bucket S is firstOver's answer.
+//   2. Output: refine the nodes of buckets below S; select those that need no refinement; the
+//      pending ones go to the top of out.nodes (the later ones stay there, S's go to the heap).
+// Then exact(S) as above. If the heap runs empty without stopping (children culled made room),
+// the later pending nodes are filed into their buckets and the bucket loop goes on from S + 1.
+// A child whose rounded proj is above its parent's takes its parent's bucket in the loop; the
+// passes never refine it before its parent, and its own bucket only adds to the counts (an
+// earlier start at most), so the result is the heap's either way.
 
 #include <algorithm>
 #include <cstring>
@@ -32,8 +52,6 @@ namespace rt {
 namespace detail {
 namespace {
 
-constexpr uint32_t kBucketShift = 17;    // of the float bits: 2^(23 - 17) = 64 buckets per octave
-constexpr uint32_t kBucketCount = 2048;  // 32 octaves; smaller proj share the last bucket
 constexpr uint32_t kEnd = 0xffffffffu;  // no chunk
 
 inline uint32_t floatBits(float x) {
@@ -113,6 +131,7 @@ struct Budgeted {
   uint32_t count = 0;        // selected nodes in out.nodes
   uint32_t pending = 0;      // nodes in the buckets and in the heap
   uint32_t visited = 0;
+  uint32_t group_sum[kBucketCount / kBucketGroup];  // fast start: see BucketPass
 
   // scratch: see cutWithBudget in select_internal.h.
   Budgeted(CutOutput& o, const HierarchyView& view, const Prepared& prepared, uint32_t b, void* scratch)
@@ -134,10 +153,7 @@ struct Budgeted {
 
   // Bucket of a pending node whose parent is in bucket `floor` (0 for a root).
   uint32_t bucketOf(float key, uint32_t floor) const {
-    const uint32_t bits = floatBits(key);
-    uint32_t b = bits >= top_bits ? 0u : (top_bits - bits) >> kBucketShift;
-    b = std::max(b, floor);
-    return std::min(b, bucket_count - 1);
+    return std::max(bucketIndex(floatBits(key), top_bits, bucket_count), floor);
   }
 
   void push(uint32_t node, uint32_t bucket) {
@@ -315,26 +331,111 @@ struct Budgeted {
     release(b);
   }
 
-  Status run() {
-    Status status = roots();
-    if (status != Status::Ok) return status;
-    uint32_t b = 0;
-    bool stopped = false;
-    if (uint64_t(count) + pending > budget) {
-      out.budget_exceeded = true;  // the visible roots alone: they are the cut
-      for (uint32_t i = 0; i < heap_size; ++i)
-        if (!select(heap[i].node)) return Status::BufferTooSmall;
-    } else if (bucket_count == 1) {
-      stopped = exact(0, status);
-    } else {
-      for (; b < bucket_count && !stopped && status == Status::Ok; ++b) {
-        if (head[b] == kEnd || trial(b, status)) continue;
-        heapFromBucket(b);
-        stopped = exact(b, status);
-      }
+  // ---- Fast start: the state at the first bucket where the budget can stop, in two passes
+  // over the nodes in memory order (see the file comment).
+
+  // The passes keep pending nodes at the top of out.nodes (a full-size output), the bucket
+  // loop must be able to take over (more than one bucket), and they are SIMD only: one node
+  // at a time they cost more than the bucket loop on a hierarchy that fits in cache.
+  bool fastStartApplies() const {
+    return bucket_count > 1 && out.capacity >= budget && out.capacity >= v.leaf_count &&
+           selectKernel() != SelectKernel::Scalar;
+  }
+
+  // The two passes of the fast start (BucketPass, select_internal.h) fill the scratch with
+  // their level lists.
+  void bucketPass(BucketPass& s, bool count_pass) {
+    Range* list_a = reinterpret_cast<Range*>(work);
+    Range* list_b = list_a + v.leaf_count + kListSlack;
+    if (selectKernel() == SelectKernel::Avx512) bucketPassAvx512(s, v, p, list_a, list_b, count_pass);
+    else bucketPassAvx2(s, v, p, list_a, list_b, count_pass);
+  }
+
+  // Fast start: instead of taking buckets 0, 1, ... one by one in no memory order, find the
+  // bucket where the budget can first stop (pass 1: counting), build the state the bucket
+  // loop would have there (pass 2: the nodes it selected and the pending ones), and go on
+  // from there with the exact heap (and, should that bucket not stop it, the bucket loop).
+  Status runFromStartBucket() {
+    // Visible roots and the largest proj among those to refine: bucket 0 starts there.
+    float top_key = 0.f;
+    BucketPass s;
+    for (uint32_t r = 0; r < v.root_count; ++r) {
+      if (!visible(r)) continue;
+      ++s.visible_roots;
+      if (needsRefine(p, v, r)) top_key = std::max(top_key, projected(p, v, r));
     }
+    top_bits = floatBits(top_key);
+    if (s.visible_roots > budget) {  // the visible roots alone: they are the cut
+      out.budget_exceeded = true;
+      visited += v.root_count;
+      for (uint32_t r = 0; r < v.root_count; ++r)
+        if (visible(r)) out.nodes[count++] = r;
+      out.count = count;
+      out.visited = visited;
+      return Status::Ok;
+    }
+    s.top_bits = top_bits;
+    s.bucket_count = bucket_count;
+    s.budget = budget;
+    s.cap = bucket_count;
+    // The histogram borrows the bucket heads: no bucket is in use before the passes end.
+    std::fill(head, head + bucket_count, 0u);
+    std::fill(group_sum, group_sum + kBucketCount / kBucketGroup, 0u);
+    s.hist = head;
+    s.group_sum = group_sum;
+    bucketPass(s, true);
+    const uint32_t start = std::min(firstOver(s, s.cap), bucket_count - 1);
+    std::fill(head, head + bucket_count, kEnd);
+    s.cap = start;
+    s.nodes = out.nodes;
+    s.top = budget;
+    bucketPass(s, false);
+    visited += s.visited;
+    count = s.count;
+    // Pending nodes of the start bucket into the heap; the later ones stay at the top.
+    uint32_t later = budget;
+    for (uint32_t i = budget; i-- > s.top;) {
+      const uint32_t n = out.nodes[i];
+      if (n & kFlag) heapPush(heap, heap_size, HeapEntry{projected(p, v, n & kIndex), n & kIndex});
+      else out.nodes[--later] = n;
+    }
+    pending = heap_size + (budget - later);
+    Status status = Status::Ok;
+    const bool stopped = exact(start, status);
     if (status != Status::Ok) return status;
-    // Whatever is still in a bucket belongs to the cut.
+    uint32_t b = start + 1;
+    if (!stopped) {
+      // The heap ran empty (culled children made room): the later pending nodes join their
+      // buckets, and the bucket loop goes on.
+      for (uint32_t i = later; i < budget; ++i) {
+        const uint32_t n = out.nodes[i];
+        push(n, bucketOf(projected(p, v, n), start));
+      }
+      pending -= budget - later;  // push() counted them again
+      later = budget;
+      bucketLoop(b, status);
+      if (status != Status::Ok) return status;
+    }
+    // The cut: what the passes and the heap selected, then the pending nodes the budget left
+    // (those above count in out.nodes, then the buckets').
+    for (uint32_t i = later; i < budget; ++i) out.nodes[count++] = out.nodes[i];
+    return selectRest(b);
+  }
+
+  // Buckets from b on, each committed by its trial or decided by the heap. Returns whether the
+  // budget stopped the refinement (b is then past the bucket where it did).
+  bool bucketLoop(uint32_t& b, Status& status) {
+    bool stopped = false;
+    for (; b < bucket_count && !stopped && status == Status::Ok; ++b) {
+      if (head[b] == kEnd || trial(b, status)) continue;
+      heapFromBucket(b);
+      stopped = exact(b, status);
+    }
+    return stopped;
+  }
+
+  // Whatever is still in a bucket from b on belongs to the cut.
+  Status selectRest(uint32_t b) {
     for (; b < bucket_count; ++b) {
       bool fits = true;
       forEach(b, [&](uint32_t n) { fits = fits && select(n); });
@@ -343,6 +444,24 @@ struct Budgeted {
     out.count = count;
     out.visited = visited;
     return Status::Ok;
+  }
+
+  Status run() {
+    if (fastStartApplies()) return runFromStartBucket();
+    Status status = roots();
+    if (status != Status::Ok) return status;
+    uint32_t b = 0;
+    if (uint64_t(count) + pending > budget) {
+      out.budget_exceeded = true;  // the visible roots alone: they are the cut
+      for (uint32_t i = 0; i < heap_size; ++i)
+        if (!select(heap[i].node)) return Status::BufferTooSmall;
+    } else if (bucket_count == 1) {
+      exact(0, status);
+    } else {
+      bucketLoop(b, status);
+    }
+    if (status != Status::Ok) return status;
+    return selectRest(b);
   }
 };
 

@@ -13,6 +13,8 @@
 // lists have kListSlack ranges of room).
 // Morph: the projected errors of eight selected nodes and of their parents (records gathered
 // by index and transposed), with the clamps of writeMorph as blends.
+// Budget: the fast-start passes (BucketPass, select_internal.h), with the cut's chunk
+// evaluation (evaluate8) and child-range append.
 
 #include "select_internal.h"
 
@@ -33,6 +35,7 @@ Status cutFromRootsAvx2(CutOutput&, const HierarchyView&, const Prepared&, Range
   return Status::BadParams;
 }
 uint32_t writeMorphAvx2(CutOutput&, const HierarchyView&, const Prepared&) { return 0; }
+void bucketPassAvx2(BucketPass&, const HierarchyView&, const Prepared&, Range*, Range*, bool) {}
 
 #else
 
@@ -109,6 +112,235 @@ bool avx2Available() {
   return available;
 }
 
+namespace {
+
+#define FAS_RT_INLINE FAS_RT_TARGET inline __attribute__((always_inline))
+
+// The view's constants in registers, for both kernels.
+struct Constants256 {
+  __m256 ex, ey, ez, s_over_tau, min_distance, scale, zero, sign;
+  __m256i lane, to_lanes, bit, flag, zero_i, ones;
+  // Node of each float of a bounds vector (two records of four floats).
+  __m256i record_node[4];
+  __m256 plane[24];
+};
+
+FAS_RT_INLINE void initConstants(Constants256& k, const Prepared& p) {
+  k.ex = _mm256_set1_ps(p.eye[0]), k.ey = _mm256_set1_ps(p.eye[1]), k.ez = _mm256_set1_ps(p.eye[2]);
+  k.s_over_tau = _mm256_set1_ps(p.s_over_tau), k.min_distance = _mm256_set1_ps(kMinDistance);
+  k.scale = _mm256_set1_ps(p.scale);
+  k.zero = _mm256_setzero_ps(), k.sign = _mm256_set1_ps(-0.f);
+  k.lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  k.to_lanes = _mm256_setr_epi32(kLaneNode[0], kLaneNode[1], kLaneNode[2], kLaneNode[3], kLaneNode[4], kLaneNode[5],
+                                 kLaneNode[6], kLaneNode[7]);
+  k.bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  k.flag = _mm256_set1_epi32(int(kFlag));
+  k.zero_i = _mm256_setzero_si256(), k.ones = _mm256_set1_epi32(-1);
+  k.record_node[0] = _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1);
+  k.record_node[1] = _mm256_setr_epi32(2, 2, 2, 2, 3, 3, 3, 3);
+  k.record_node[2] = _mm256_setr_epi32(4, 4, 4, 4, 5, 5, 5, 5);
+  k.record_node[3] = _mm256_setr_epi32(6, 6, 6, 6, 7, 7, 7, 7);
+  for (int j = 0; j < 24; ++j) k.plane[j] = _mm256_set1_ps(p.cull ? p.planes[j] : 0.f);
+}
+
+// Up to eight nodes [base, end) of a run: loaded and transposed, with needsRefine() and
+// frustumTest() (select_internal.h). Vectors el, r, d2 and inside are in kLaneNode order, cc
+// and fc and the masks in node order.
+struct Nodes8 {
+  __m256 el, r, d2;
+  __m256i cc, fc, inside;
+  unsigned refine;    // visible and needs refinement
+  unsigned selected;  // visible and needs none
+  bool range_inside, test_planes;
+};
+
+FAS_RT_INLINE Nodes8 evaluate8(const Constants256& k, const HierarchyView& v, uint32_t base, uint32_t end,
+                               bool range_inside, bool cull) {
+  Nodes8 n;
+  n.range_inside = range_inside;
+  n.test_planes = cull && !range_inside;
+  const uint32_t lanes = end - base < 8 ? end - base : 8;
+  const __m256i valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(lanes)), k.lane);
+  const float* b = v.bounds + 4 * size_t(base);
+  __m256 e, b0, b1, b2, b3;
+  if (base + 8 <= v.node_count) {  // lanes past the range read other nodes, ignored below
+    e = _mm256_loadu_ps(v.error + base);
+    n.cc = loadu(v.child_count + base);
+    n.fc = loadu(v.first_child + base);
+    b0 = _mm256_loadu_ps(b), b1 = _mm256_loadu_ps(b + 8), b2 = _mm256_loadu_ps(b + 16), b3 = _mm256_loadu_ps(b + 24);
+  } else {  // the arrays end inside this vector: read only the range
+    const __m256i count_v = _mm256_set1_epi32(int(lanes));
+    e = _mm256_maskload_ps(v.error + base, valid);
+    n.cc = maskload(v.child_count + base, valid);
+    n.fc = maskload(v.first_child + base, valid);
+    b0 = _mm256_maskload_ps(b, _mm256_cmpgt_epi32(count_v, k.record_node[0]));
+    b1 = _mm256_maskload_ps(b + 8, _mm256_cmpgt_epi32(count_v, k.record_node[1]));
+    b2 = _mm256_maskload_ps(b + 16, _mm256_cmpgt_epi32(count_v, k.record_node[2]));
+    b3 = _mm256_maskload_ps(b + 24, _mm256_cmpgt_epi32(count_v, k.record_node[3]));
+  }
+  // (x, y, z, r) records -> x, y, z, r vectors in kLaneNode order.
+  const __m256 t0 = _mm256_unpacklo_ps(b0, b1), t1 = _mm256_unpackhi_ps(b0, b1);
+  const __m256 t2 = _mm256_unpacklo_ps(b2, b3), t3 = _mm256_unpackhi_ps(b2, b3);
+  const __m256 x = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+  const __m256 y = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+  const __m256 z = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+  n.r = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+  n.el = _mm256_permutevar8x32_ps(e, k.to_lanes);
+  const __m256i ccl = _mm256_permutevar8x32_epi32(n.cc, k.to_lanes);
+  __m256i keep = _mm256_permutevar8x32_epi32(valid, k.to_lanes);
+
+  // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2) & (cc != 0).
+  const __m256 q = _mm256_mul_ps(n.el, k.s_over_tau);
+  const __m256 dx = _mm256_sub_ps(x, k.ex), dy = _mm256_sub_ps(y, k.ey), dz = _mm256_sub_ps(z, k.ez);
+  n.d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
+  const __m256 kr = _mm256_add_ps(q, n.r);
+  __m256 refine = _mm256_and_ps(_mm256_cmp_ps(n.el, k.zero, _CMP_GT_OQ), _mm256_cmp_ps(q, k.min_distance, _CMP_GT_OQ));
+  refine = _mm256_and_ps(refine, _mm256_cmp_ps(n.d2, _mm256_mul_ps(kr, kr), _CMP_LT_OQ));
+
+  // frustumTest(): culled if outside one plane, inside if no plane cuts the sphere.
+  n.inside = range_inside ? k.ones : k.zero_i;
+  if (n.test_planes) {
+    const __m256 neg_r = _mm256_xor_ps(n.r, k.sign);
+    __m256 culled = k.zero, partial = k.zero;
+    for (int j = 0; j < 6; ++j) {
+      const __m256* q4 = k.plane + 4 * j;
+      const __m256 dist = _mm256_add_ps(
+          _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(q4[0], x), _mm256_mul_ps(q4[1], y)), _mm256_mul_ps(q4[2], z)), q4[3]);
+      culled = _mm256_or_ps(culled, _mm256_cmp_ps(dist, neg_r, _CMP_LT_OQ));
+      partial = _mm256_or_ps(partial, _mm256_cmp_ps(dist, n.r, _CMP_LT_OQ));
+    }
+    keep = _mm256_andnot_si256(_mm256_castps_si256(culled), keep);
+    n.inside = _mm256_andnot_si256(_mm256_castps_si256(partial), k.ones);
+  }
+  const __m256i refine_i =
+      _mm256_and_si256(_mm256_castps_si256(refine), _mm256_andnot_si256(_mm256_cmpeq_epi32(ccl, k.zero_i), keep));
+  const __m256i select_i = _mm256_andnot_si256(refine_i, keep);
+  n.refine = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(refine_i))];
+  n.selected = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(select_i))];
+  return n;
+}
+
+// Child ranges of the `refined` nodes (node-order bits), in index order, with their inside
+// flag. Whole vectors: the level lists keep kListSlack ranges of room.
+FAS_RT_INLINE void appendChildren8(const Constants256& k, const Nodes8& n, unsigned refined, Range* next,
+                                   uint32_t& next_count) {
+  __m256i flags = n.range_inside ? k.flag : k.zero_i;
+  if (n.test_planes) {
+    const unsigned inside_nodes = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(n.inside))];
+    const __m256i has = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(int(inside_nodes)), k.bit), k.bit);
+    flags = _mm256_and_si256(has, k.flag);
+  }
+  const __m256i perm = compressPermutation(refined);
+  const __m256i f = _mm256_permutevar8x32_epi32(n.fc, perm);
+  const __m256i c = _mm256_permutevar8x32_epi32(_mm256_or_si256(n.cc, flags), perm);
+  const __m256i lo = _mm256_unpacklo_epi32(f, c), hi = _mm256_unpackhi_epi32(f, c);
+  __m256i* dst = reinterpret_cast<__m256i*>(next + next_count);
+  _mm256_storeu_si256(dst, _mm256_permute2x128_si256(lo, hi, 0x20));
+  _mm256_storeu_si256(dst + 1, _mm256_permute2x128_si256(lo, hi, 0x31));
+  next_count += uint32_t(__builtin_popcount(refined));
+}
+
+// BucketPass (select_internal.h): the cut kernel's evaluation, then for the nodes to refine
+// proj = e * scale / max(sqrt(d2) - r, kMinDistance) with projected()'s operations in its
+// order (max written so that a NaN passes through as std::max lets it), so that the buckets
+// are the bucket loop's, bit for bit; the bucket from proj's float bits.
+template <bool kCountPass>
+FAS_RT_TARGET void bucketPass256(BucketPass& s, const HierarchyView& v, const Prepared& p, Range* cur, Range* next) {
+  cur[0] = Range{0, v.root_count};
+  uint32_t cur_count = 1;
+  uint32_t cap = s.cap, count = s.count, top = s.top, visited = 0;
+  uint32_t* const nodes = s.nodes;
+  uint64_t grown = s.visible_roots, check_at = s.budget;
+  Constants256 k;
+  initConstants(k, p);
+  const __m256i to_nodes = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);  // inverse of to_lanes
+  const __m256i reversed = _mm256_setr_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+  const __m256i one = _mm256_set1_epi32(1);
+  const __m256i top_bits = _mm256_set1_epi32(int(s.top_bits));
+  const __m256i last_bucket = _mm256_set1_epi32(int(s.bucket_count - 1));
+  alignas(32) uint32_t bucket_of[8], growth_of[8], lanes_out[8];
+
+  while (cur_count) {
+    uint32_t next_count = 0;
+    for (uint32_t i = 0; i < cur_count; ++i) {
+      const Run run = takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
+      visited += run.end - run.first;
+      for (uint32_t base = run.first; base < run.end; base += 8) {
+        const Nodes8 n = evaluate8(k, v, base, run.end, run.inside, p.cull);
+
+        // Buckets of the nodes to refine (projected() and bucketIndex()), in node order.
+        unsigned refined = 0, pending = 0;
+        __m256i bucket = k.zero_i;
+        if (n.refine) {
+          const __m256 dist = _mm256_max_ps(k.min_distance, _mm256_sub_ps(_mm256_sqrt_ps(n.d2), n.r));
+          const __m256 proj = _mm256_div_ps(_mm256_mul_ps(n.el, k.scale), dist);
+          const __m256i bits = _mm256_castps_si256(proj);
+          __m256i lb = _mm256_min_epu32(_mm256_srli_epi32(_mm256_sub_epi32(top_bits, bits), int(kBucketShift)), last_bucket);
+          const __m256i at_top = _mm256_cmpeq_epi32(_mm256_max_epu32(bits, top_bits), bits);  // bits >= top_bits
+          lb = _mm256_andnot_si256(at_top, lb);
+          bucket = _mm256_permutevar8x32_epi32(lb, to_nodes);
+          // Buckets are below 2^31: a signed compare is exact.
+          const unsigned below =
+              unsigned(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(int(cap)), bucket))));
+          refined = n.refine & below;
+          pending = n.refine & ~below;
+        }
+        const __m256i index = _mm256_add_epi32(_mm256_set1_epi32(int(base)), k.lane);
+        if (kCountPass) {
+          if (refined) {
+            _mm256_store_si256(reinterpret_cast<__m256i*>(bucket_of), bucket);
+            _mm256_store_si256(reinterpret_cast<__m256i*>(growth_of), _mm256_sub_epi32(n.cc, one));
+            for (unsigned m = refined; m; m &= m - 1) {
+              const int j = __builtin_ctz(m);
+              s.hist[bucket_of[j]] += growth_of[j];
+              s.group_sum[bucket_of[j] / kBucketGroup] += growth_of[j];
+              grown += growth_of[j];
+            }
+          }
+        } else {
+          // Selected nodes up from count, pending ones down from top (the first one met
+          // highest), each as one store unless near the other end.
+          const __m256i chosen = _mm256_permutevar8x32_epi32(index, compressPermutation(n.selected));
+          const uint32_t chosen_count = uint32_t(__builtin_popcount(n.selected));
+          if (count + 8 <= top) {
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(nodes + count), chosen);
+          } else {
+            _mm256_store_si256(reinterpret_cast<__m256i*>(lanes_out), chosen);
+            for (uint32_t c = 0; c < chosen_count; ++c) nodes[count + c] = lanes_out[c];
+          }
+          count += chosen_count;
+          if (pending) {
+            const uint32_t pending_count = uint32_t(__builtin_popcount(pending));
+            const __m256i at_cap = _mm256_cmpeq_epi32(bucket, _mm256_set1_epi32(int(cap)));
+            const __m256i tagged = _mm256_or_si256(index, _mm256_and_si256(at_cap, k.flag));
+            const __m256i packed = _mm256_permutevar8x32_epi32(tagged, compressPermutation(pending));
+            if (top >= count + 8) {  // lane 7 - j holds the j-th pending node: stored at top - 1 - j
+              _mm256_storeu_si256(reinterpret_cast<__m256i*>(nodes + top - 8),
+                                  _mm256_permutevar8x32_epi32(packed, reversed));
+            } else {
+              _mm256_store_si256(reinterpret_cast<__m256i*>(lanes_out), packed);
+              for (uint32_t j = 0; j < pending_count; ++j) nodes[top - 1 - j] = lanes_out[j];
+            }
+            top -= pending_count;
+          }
+        }
+        if (refined) appendChildren8(k, n, refined, next, next_count);
+        if (kCountPass) lowerCap(s, cap, grown, check_at);
+      }
+    }
+    Range* swap = cur;
+    cur = next;
+    next = swap;
+    cur_count = next_count;
+  }
+  s.cap = cap;
+  s.count = count;
+  s.top = top;
+  s.visited += visited;
+}
+
+}  // namespace
+
 FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
                                       Range* list_b, uint32_t limit, bool& over_limit) {
   Range* cur = list_a;
@@ -118,26 +350,8 @@ FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, co
   uint32_t count = 0, visited = 0;
   const uint32_t capacity = out.capacity;
   uint32_t* const nodes = out.nodes;
-  const float* const bounds = v.bounds;
-  const float* const error = v.error;
-  const uint32_t* const first_child = v.first_child;
-  const uint32_t* const child_count = v.child_count;
-  const uint32_t node_count = v.node_count;
-
-  const __m256 ex = _mm256_set1_ps(p.eye[0]), ey = _mm256_set1_ps(p.eye[1]), ez = _mm256_set1_ps(p.eye[2]);
-  const __m256 s_over_tau = _mm256_set1_ps(p.s_over_tau), min_distance = _mm256_set1_ps(kMinDistance);
-  const __m256 zero = _mm256_setzero_ps(), sign = _mm256_set1_ps(-0.f);
-  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  const __m256i to_lanes = _mm256_setr_epi32(kLaneNode[0], kLaneNode[1], kLaneNode[2], kLaneNode[3], kLaneNode[4],
-                                             kLaneNode[5], kLaneNode[6], kLaneNode[7]);
-  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-  const __m256i flag = _mm256_set1_epi32(int(kFlag));
-  const __m256i zero_i = _mm256_setzero_si256(), ones = _mm256_set1_epi32(-1);
-  // Node of each float of a bounds vector (two records of four floats).
-  const __m256i record_node[4] = {_mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1), _mm256_setr_epi32(2, 2, 2, 2, 3, 3, 3, 3),
-                                  _mm256_setr_epi32(4, 4, 4, 4, 5, 5, 5, 5), _mm256_setr_epi32(6, 6, 6, 6, 7, 7, 7, 7)};
-  __m256 plane[24];
-  for (int j = 0; j < 24; ++j) plane[j] = _mm256_set1_ps(p.cull ? p.planes[j] : 0.f);
+  Constants256 k;
+  initConstants(k, p);
 
   over_limit = false;
   while (cur_count) {
@@ -148,77 +362,14 @@ FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, co
     }
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
-      const Run run = takeRun(cur, cur_count, i, bounds, error, child_count, first_child);
-      const uint32_t end = run.end;
-      const bool range_inside = run.inside;
-      const bool test_planes = p.cull && !range_inside;
-      visited += end - run.first;
-      for (uint32_t base = run.first; base < end; base += 8) {
-        const uint32_t lanes = end - base < 8 ? end - base : 8;
-        const __m256i valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(lanes)), lane);
-        const float* b = bounds + 4 * size_t(base);
-        __m256 e, b0, b1, b2, b3;
-        __m256i cc, fc;
-        if (base + 8 <= node_count) {  // lanes past the range read other nodes, ignored below
-          e = _mm256_loadu_ps(error + base);
-          cc = loadu(child_count + base);
-          fc = loadu(first_child + base);
-          b0 = _mm256_loadu_ps(b), b1 = _mm256_loadu_ps(b + 8), b2 = _mm256_loadu_ps(b + 16), b3 = _mm256_loadu_ps(b + 24);
-        } else {  // the arrays end inside this vector: read only the range
-          const __m256i count_v = _mm256_set1_epi32(int(lanes));
-          e = _mm256_maskload_ps(error + base, valid);
-          cc = maskload(child_count + base, valid);
-          fc = maskload(first_child + base, valid);
-          b0 = _mm256_maskload_ps(b, _mm256_cmpgt_epi32(count_v, record_node[0]));
-          b1 = _mm256_maskload_ps(b + 8, _mm256_cmpgt_epi32(count_v, record_node[1]));
-          b2 = _mm256_maskload_ps(b + 16, _mm256_cmpgt_epi32(count_v, record_node[2]));
-          b3 = _mm256_maskload_ps(b + 24, _mm256_cmpgt_epi32(count_v, record_node[3]));
-        }
-        // (x, y, z, r) records -> x, y, z, r vectors in kLaneNode order.
-        const __m256 t0 = _mm256_unpacklo_ps(b0, b1), t1 = _mm256_unpackhi_ps(b0, b1);
-        const __m256 t2 = _mm256_unpacklo_ps(b2, b3), t3 = _mm256_unpackhi_ps(b2, b3);
-        const __m256 x = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
-        const __m256 y = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
-        const __m256 z = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
-        const __m256 r = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
-        const __m256 el = _mm256_permutevar8x32_ps(e, to_lanes);
-        const __m256i ccl = _mm256_permutevar8x32_epi32(cc, to_lanes);
-        __m256i keep = _mm256_permutevar8x32_epi32(valid, to_lanes);
-
-        // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2) & (cc != 0).
-        const __m256 q = _mm256_mul_ps(el, s_over_tau);
-        const __m256 dx = _mm256_sub_ps(x, ex), dy = _mm256_sub_ps(y, ey), dz = _mm256_sub_ps(z, ez);
-        const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
-        const __m256 k = _mm256_add_ps(q, r);
-        __m256 refine = _mm256_and_ps(_mm256_cmp_ps(el, zero, _CMP_GT_OQ), _mm256_cmp_ps(q, min_distance, _CMP_GT_OQ));
-        refine = _mm256_and_ps(refine, _mm256_cmp_ps(d2, _mm256_mul_ps(k, k), _CMP_LT_OQ));
-
-        // frustumTest(): culled if outside one plane, inside if no plane cuts the sphere.
-        __m256i inside = range_inside ? ones : zero_i;
-        if (test_planes) {
-          const __m256 neg_r = _mm256_xor_ps(r, sign);
-          __m256 culled = zero, partial = zero;
-          for (int j = 0; j < 6; ++j) {
-            const __m256* q4 = plane + 4 * j;
-            const __m256 dist = _mm256_add_ps(
-                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(q4[0], x), _mm256_mul_ps(q4[1], y)), _mm256_mul_ps(q4[2], z)),
-                q4[3]);
-            culled = _mm256_or_ps(culled, _mm256_cmp_ps(dist, neg_r, _CMP_LT_OQ));
-            partial = _mm256_or_ps(partial, _mm256_cmp_ps(dist, r, _CMP_LT_OQ));
-          }
-          keep = _mm256_andnot_si256(_mm256_castps_si256(culled), keep);
-          inside = _mm256_andnot_si256(_mm256_castps_si256(partial), ones);
-        }
-        const __m256i refine_i =
-            _mm256_and_si256(_mm256_castps_si256(refine), _mm256_andnot_si256(_mm256_cmpeq_epi32(ccl, zero_i), keep));
-        const __m256i select_i = _mm256_andnot_si256(refine_i, keep);
-        const unsigned refined = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(refine_i))];
-        const unsigned selected = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(select_i))];
-
+      const Run run = takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
+      visited += run.end - run.first;
+      for (uint32_t base = run.first; base < run.end; base += 8) {
+        const Nodes8 n = evaluate8(k, v, base, run.end, run.inside, p.cull);
         // Selected nodes, in index order.
-        const __m256i chosen = _mm256_permutevar8x32_epi32(_mm256_add_epi32(_mm256_set1_epi32(int(base)), lane),
-                                                           compressPermutation(selected));
-        const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
+        const __m256i chosen = _mm256_permutevar8x32_epi32(_mm256_add_epi32(_mm256_set1_epi32(int(base)), k.lane),
+                                                           compressPermutation(n.selected));
+        const uint32_t chosen_count = uint32_t(__builtin_popcount(n.selected));
         if (count + 8 <= capacity) {
           _mm256_storeu_si256(reinterpret_cast<__m256i*>(nodes + count), chosen);
         } else {
@@ -227,24 +378,7 @@ FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, co
           for (uint32_t c = 0; c < chosen_count; ++c) nodes[count + c] = tail[c];
         }
         count += chosen_count;
-
-        // Child ranges of the refined nodes, in index order, with their inside flag.
-        if (refined) {
-          __m256i flags = range_inside ? flag : zero_i;
-          if (test_planes) {
-            const unsigned inside_nodes = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(inside))];
-            const __m256i has = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(int(inside_nodes)), bit), bit);
-            flags = _mm256_and_si256(has, flag);
-          }
-          const __m256i perm = compressPermutation(refined);
-          const __m256i f = _mm256_permutevar8x32_epi32(fc, perm);
-          const __m256i c = _mm256_permutevar8x32_epi32(_mm256_or_si256(cc, flags), perm);
-          const __m256i lo = _mm256_unpacklo_epi32(f, c), hi = _mm256_unpackhi_epi32(f, c);
-          __m256i* dst = reinterpret_cast<__m256i*>(next + next_count);
-          _mm256_storeu_si256(dst, _mm256_permute2x128_si256(lo, hi, 0x20));
-          _mm256_storeu_si256(dst + 1, _mm256_permute2x128_si256(lo, hi, 0x31));
-          next_count += uint32_t(__builtin_popcount(refined));
-        }
+        if (n.refine) appendChildren8(k, n, n.refine, next, next_count);
       }
     }
     Range* swap = cur;
@@ -305,6 +439,13 @@ FAS_RT_TARGET uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, co
   return count;
 }
 
+void bucketPassAvx2(BucketPass& s, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
+                    bool count_pass) {
+  if (count_pass) bucketPass256<true>(s, v, p, list_a, list_b);
+  else bucketPass256<false>(s, v, p, list_a, list_b);
+}
+
+#undef FAS_RT_INLINE
 #undef FAS_RT_TARGET
 #endif
 

@@ -5,6 +5,8 @@
 // past the mask) take over: masked stores everywhere made the large cuts 2x slower.
 // The same float operations in the same order as select.cpp's scalar loop (the runtime is
 // built with -ffp-contract=off): decisions, order and `visited` are bit-identical.
+// Also the budgeted cut's fast-start passes (BucketPass, select_internal.h), which share the
+// chunk evaluation (evaluate16) and the child-range append with the cut kernel.
 
 #include "select_internal.h"
 
@@ -24,10 +26,18 @@ bool avx512Available() { return false; }
 Status cutFromRootsAvx512(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*, uint32_t, bool&) {
   return Status::BadParams;
 }
+void bucketPassAvx512(BucketPass&, const HierarchyView&, const Prepared&, Range*, Range*, bool) {}
 
 #else
 
 #define FAS_RT_TARGET __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq,popcnt")))
+
+// GCC 12 reports the "undefined" pass-through operand inside its own unmasked sqrt, max,
+// min and shift intrinsics as maybe uninitialized (a false positive of the headers).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 bool avx512Available() {
   // __builtin_cpu_supports checks the OS's AVX-512 state (XCR0) too.
@@ -41,6 +51,120 @@ bool avx512Available() {
 
 namespace {
 
+#define FAS_RT_INLINE FAS_RT_TARGET inline __attribute__((always_inline))
+
+// The view's constants in registers, for both kernels.
+struct Constants512 {
+  __m512 ex, ey, ez, s_over_tau, min_distance, scale, zero;
+  __m512i lane, flag;
+  // Record of each float of the four bounds vectors (four (x, y, z, r) records each).
+  __m512i record;
+  // Transpose: x and y of records 0-7 from two bounds vectors, z and r likewise; then the
+  // halves of two such vectors into x, y, z, r of all sixteen.
+  __m512i pick_xy, pick_zr, low_halves, high_halves;
+  // (first, count) pairs from a vector of firsts and one of counts.
+  __m512i pairs_lo, pairs_hi;
+  __m512 plane[24];
+};
+
+FAS_RT_INLINE void initConstants(Constants512& k, const Prepared& p) {
+  k.ex = _mm512_set1_ps(p.eye[0]), k.ey = _mm512_set1_ps(p.eye[1]), k.ez = _mm512_set1_ps(p.eye[2]);
+  k.s_over_tau = _mm512_set1_ps(p.s_over_tau), k.min_distance = _mm512_set1_ps(kMinDistance);
+  k.scale = _mm512_set1_ps(p.scale);
+  k.zero = _mm512_setzero_ps();
+  k.lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  k.flag = _mm512_set1_epi32(int(kFlag));
+  k.record = _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3);
+  k.pick_xy = _mm512_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28, 1, 5, 9, 13, 17, 21, 25, 29);
+  k.pick_zr = _mm512_setr_epi32(2, 6, 10, 14, 18, 22, 26, 30, 3, 7, 11, 15, 19, 23, 27, 31);
+  k.low_halves = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23);
+  k.high_halves = _mm512_setr_epi32(8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31);
+  k.pairs_lo = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
+  k.pairs_hi = _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
+  for (int j = 0; j < 24; ++j) k.plane[j] = _mm512_set1_ps(p.cull ? p.planes[j] : 0.f);
+}
+
+// Up to sixteen nodes [base, end) of a run: loaded and transposed, with needsRefine() and
+// frustumTest() (select_internal.h) as masks.
+struct Nodes16 {
+  __m512 e, r, d2;
+  __m512i cc, fc;
+  __mmask16 refine;  // visible and needs refinement
+  __mmask16 keep;    // visible
+  __mmask16 inside;  // fully inside the frustum
+};
+
+template <bool kCull>
+FAS_RT_INLINE Nodes16 evaluate16(const Constants512& k, const HierarchyView& v, uint32_t base, uint32_t end,
+                                 bool range_inside) {
+  Nodes16 n;
+  const uint32_t lanes = end - base < 16 ? end - base : 16;
+  const __mmask16 valid = __mmask16((1u << lanes) - 1u);
+  const float* b = v.bounds + 4 * size_t(base);
+  __m512 b0, b1, b2, b3;
+  if (base + 16 <= v.node_count) {  // lanes past the run read other nodes, ignored below
+    n.e = _mm512_loadu_ps(v.error + base);
+    n.cc = _mm512_loadu_si512(v.child_count + base);
+    n.fc = _mm512_loadu_si512(v.first_child + base);
+    b0 = _mm512_loadu_ps(b), b1 = _mm512_loadu_ps(b + 16), b2 = _mm512_loadu_ps(b + 32), b3 = _mm512_loadu_ps(b + 48);
+  } else {  // the arrays end inside this vector: masked loads read only the run
+    const __m512i lanes_v = _mm512_set1_epi32(int(lanes));
+    n.e = _mm512_maskz_loadu_ps(valid, v.error + base);
+    n.cc = _mm512_maskz_loadu_epi32(valid, v.child_count + base);
+    n.fc = _mm512_maskz_loadu_epi32(valid, v.first_child + base);
+    b0 = _mm512_maskz_loadu_ps(_mm512_cmplt_epi32_mask(k.record, lanes_v), b);
+    b1 = _mm512_maskz_loadu_ps(_mm512_cmplt_epi32_mask(_mm512_add_epi32(k.record, _mm512_set1_epi32(4)), lanes_v), b + 16);
+    b2 = _mm512_maskz_loadu_ps(_mm512_cmplt_epi32_mask(_mm512_add_epi32(k.record, _mm512_set1_epi32(8)), lanes_v), b + 32);
+    b3 = _mm512_maskz_loadu_ps(_mm512_cmplt_epi32_mask(_mm512_add_epi32(k.record, _mm512_set1_epi32(12)), lanes_v), b + 48);
+  }
+  const __m512 xy01 = _mm512_permutex2var_ps(b0, k.pick_xy, b1), zr01 = _mm512_permutex2var_ps(b0, k.pick_zr, b1);
+  const __m512 xy23 = _mm512_permutex2var_ps(b2, k.pick_xy, b3), zr23 = _mm512_permutex2var_ps(b2, k.pick_zr, b3);
+  const __m512 x = _mm512_permutex2var_ps(xy01, k.low_halves, xy23);
+  const __m512 y = _mm512_permutex2var_ps(xy01, k.high_halves, xy23);
+  const __m512 z = _mm512_permutex2var_ps(zr01, k.low_halves, zr23);
+  n.r = _mm512_permutex2var_ps(zr01, k.high_halves, zr23);
+
+  // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2) & (cc != 0).
+  const __m512 q = _mm512_mul_ps(n.e, k.s_over_tau);
+  const __m512 dx = _mm512_sub_ps(x, k.ex), dy = _mm512_sub_ps(y, k.ey), dz = _mm512_sub_ps(z, k.ez);
+  n.d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
+  const __m512 kr = _mm512_add_ps(q, n.r);
+  const __mmask16 refine = _mm512_cmp_ps_mask(n.e, k.zero, _CMP_GT_OQ) &
+                           _mm512_cmp_ps_mask(q, k.min_distance, _CMP_GT_OQ) &
+                           _mm512_cmp_ps_mask(n.d2, _mm512_mul_ps(kr, kr), _CMP_LT_OQ) & _mm512_test_epi32_mask(n.cc, n.cc);
+
+  // frustumTest(): culled if outside one plane, inside if no plane cuts the sphere.
+  n.keep = valid;
+  n.inside = range_inside ? __mmask16(0xffff) : __mmask16(0);
+  if (kCull && !range_inside) {
+    const __m512 neg_r = _mm512_xor_ps(n.r, _mm512_set1_ps(-0.f));
+    __mmask16 culled = 0, partial = 0;
+    for (int j = 0; j < 6; ++j) {
+      const __m512* q4 = k.plane + 4 * j;
+      const __m512 dist = _mm512_add_ps(
+          _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(q4[0], x), _mm512_mul_ps(q4[1], y)), _mm512_mul_ps(q4[2], z)), q4[3]);
+      culled |= _mm512_cmp_ps_mask(dist, neg_r, _CMP_LT_OQ);
+      partial |= _mm512_cmp_ps_mask(dist, n.r, _CMP_LT_OQ);
+    }
+    n.keep = __mmask16(n.keep & ~culled);
+    n.inside = __mmask16(~partial);
+  }
+  n.refine = __mmask16(refine & n.keep);
+  return n;
+}
+
+// Child ranges of the `refined` nodes, in index order, with their inside flag. Whole vectors:
+// the level lists keep kListSlack (16) ranges of room.
+FAS_RT_INLINE void appendChildren16(const Constants512& k, const Nodes16& n, __mmask16 refined, Range* next,
+                                    uint32_t& next_count) {
+  const __m512i f = _mm512_maskz_compress_epi32(refined, n.fc);
+  const __m512i c = _mm512_maskz_compress_epi32(refined, _mm512_or_si512(n.cc, _mm512_maskz_mov_epi32(n.inside, k.flag)));
+  uint32_t* dst = &next[next_count].first;
+  _mm512_storeu_si512(dst, _mm512_permutex2var_epi32(f, k.pairs_lo, c));
+  _mm512_storeu_si512(dst + 16, _mm512_permutex2var_epi32(f, k.pairs_hi, c));
+  next_count += uint32_t(__builtin_popcount(refined));
+}
+
 template <bool kCull>
 FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
                                   Range* list_b, uint32_t limit, bool& over_limit) {
@@ -51,30 +175,8 @@ FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const 
   uint32_t count = 0, visited = 0;
   uint32_t* const nodes = out.nodes;
   const uint32_t capacity = out.capacity;
-  const uint32_t node_count = v.node_count;
-  const float* const bounds = v.bounds;
-  const float* const error = v.error;
-  const uint32_t* const first_child = v.first_child;
-  const uint32_t* const child_count = v.child_count;
-
-  const __m512 ex = _mm512_set1_ps(p.eye[0]), ey = _mm512_set1_ps(p.eye[1]), ez = _mm512_set1_ps(p.eye[2]);
-  const __m512 s_over_tau = _mm512_set1_ps(p.s_over_tau), min_distance = _mm512_set1_ps(kMinDistance);
-  const __m512 zero = _mm512_setzero_ps();
-  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  const __m512i flag = _mm512_set1_epi32(int(kFlag));
-  // Record of each float of the four bounds vectors (four (x, y, z, r) records each).
-  const __m512i record = _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3);
-  // Transpose: x and y of records 0-7 from two bounds vectors, z and r likewise; then the
-  // halves of two such vectors into x, y, z, r of all sixteen.
-  const __m512i pick_xy = _mm512_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28, 1, 5, 9, 13, 17, 21, 25, 29);
-  const __m512i pick_zr = _mm512_setr_epi32(2, 6, 10, 14, 18, 22, 26, 30, 3, 7, 11, 15, 19, 23, 27, 31);
-  const __m512i low_halves = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23);
-  const __m512i high_halves = _mm512_setr_epi32(8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31);
-  // (first, count) pairs from a vector of firsts and one of counts.
-  const __m512i pairs_lo = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
-  const __m512i pairs_hi = _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
-  __m512 plane[24];
-  for (int j = 0; j < 24; ++j) plane[j] = _mm512_set1_ps(kCull ? p.planes[j] : 0.f);
+  Constants512 k;
+  initConstants(k, p);
 
   over_limit = false;
   while (cur_count) {
@@ -85,84 +187,18 @@ FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const 
     }
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
-      const Run run = takeRun(cur, cur_count, i, bounds, error, child_count, first_child);
-      const uint32_t end = run.end;
-      const bool range_inside = run.inside;
-      const bool test_planes = kCull && !range_inside;
-      visited += end - run.first;
-      for (uint32_t base = run.first; base < end; base += 16) {
-        const uint32_t lanes = end - base < 16 ? end - base : 16;
-        const __mmask16 valid = __mmask16((1u << lanes) - 1u);
-        const float* b = bounds + 4 * size_t(base);
-        __m512 e, b0, b1, b2, b3;
-        __m512i cc, fc;
-        if (base + 16 <= node_count) {  // lanes past the run read other nodes, ignored below
-          e = _mm512_loadu_ps(error + base);
-          cc = _mm512_loadu_si512(child_count + base);
-          fc = _mm512_loadu_si512(first_child + base);
-          b0 = _mm512_loadu_ps(b), b1 = _mm512_loadu_ps(b + 16), b2 = _mm512_loadu_ps(b + 32), b3 = _mm512_loadu_ps(b + 48);
-        } else {  // the arrays end inside this vector: masked loads read only the run
-          const __m512i lanes_v = _mm512_set1_epi32(int(lanes));
-          e = _mm512_maskz_loadu_ps(valid, error + base);
-          cc = _mm512_maskz_loadu_epi32(valid, child_count + base);
-          fc = _mm512_maskz_loadu_epi32(valid, first_child + base);
-          b0 = _mm512_maskz_loadu_ps(_mm512_cmplt_epi32_mask(record, lanes_v), b);
-          b1 = _mm512_maskz_loadu_ps(_mm512_cmplt_epi32_mask(_mm512_add_epi32(record, _mm512_set1_epi32(4)), lanes_v), b + 16);
-          b2 = _mm512_maskz_loadu_ps(_mm512_cmplt_epi32_mask(_mm512_add_epi32(record, _mm512_set1_epi32(8)), lanes_v), b + 32);
-          b3 = _mm512_maskz_loadu_ps(_mm512_cmplt_epi32_mask(_mm512_add_epi32(record, _mm512_set1_epi32(12)), lanes_v), b + 48);
-        }
-        const __m512 xy01 = _mm512_permutex2var_ps(b0, pick_xy, b1), zr01 = _mm512_permutex2var_ps(b0, pick_zr, b1);
-        const __m512 xy23 = _mm512_permutex2var_ps(b2, pick_xy, b3), zr23 = _mm512_permutex2var_ps(b2, pick_zr, b3);
-        const __m512 x = _mm512_permutex2var_ps(xy01, low_halves, xy23);
-        const __m512 y = _mm512_permutex2var_ps(xy01, high_halves, xy23);
-        const __m512 z = _mm512_permutex2var_ps(zr01, low_halves, zr23);
-        const __m512 r = _mm512_permutex2var_ps(zr01, high_halves, zr23);
-
-        // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2) & (cc != 0).
-        const __m512 q = _mm512_mul_ps(e, s_over_tau);
-        const __m512 dx = _mm512_sub_ps(x, ex), dy = _mm512_sub_ps(y, ey), dz = _mm512_sub_ps(z, ez);
-        const __m512 d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
-        const __m512 k = _mm512_add_ps(q, r);
-        __mmask16 refine = _mm512_cmp_ps_mask(e, zero, _CMP_GT_OQ) & _mm512_cmp_ps_mask(q, min_distance, _CMP_GT_OQ) &
-                           _mm512_cmp_ps_mask(d2, _mm512_mul_ps(k, k), _CMP_LT_OQ) &
-                           _mm512_test_epi32_mask(cc, cc);
-
-        // frustumTest(): culled if outside one plane, inside if no plane cuts the sphere.
-        __mmask16 keep = valid, inside = range_inside ? __mmask16(0xffff) : __mmask16(0);
-        if (test_planes) {
-          const __m512 neg_r = _mm512_xor_ps(r, _mm512_set1_ps(-0.f));
-          __mmask16 culled = 0, partial = 0;
-          for (int j = 0; j < 6; ++j) {
-            const __m512* q4 = plane + 4 * j;
-            const __m512 dist = _mm512_add_ps(
-                _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(q4[0], x), _mm512_mul_ps(q4[1], y)), _mm512_mul_ps(q4[2], z)),
-                q4[3]);
-            culled |= _mm512_cmp_ps_mask(dist, neg_r, _CMP_LT_OQ);
-            partial |= _mm512_cmp_ps_mask(dist, r, _CMP_LT_OQ);
-          }
-          keep = __mmask16(keep & ~culled);
-          inside = __mmask16(~partial);
-        }
-        refine = __mmask16(refine & keep);
-        const __mmask16 selected = __mmask16(keep & ~refine);
-
+      const Run run = takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
+      visited += run.end - run.first;
+      for (uint32_t base = run.first; base < run.end; base += 16) {
+        const Nodes16 n = evaluate16<kCull>(k, v, base, run.end, run.inside);
+        const __mmask16 selected = __mmask16(n.keep & ~n.refine);
         // Selected nodes, in index order (near the output's end a masked store: never past it).
         const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
-        const __m512i chosen = _mm512_maskz_compress_epi32(selected, _mm512_add_epi32(_mm512_set1_epi32(int(base)), lane));
+        const __m512i chosen = _mm512_maskz_compress_epi32(selected, _mm512_add_epi32(_mm512_set1_epi32(int(base)), k.lane));
         if (count + 16 <= capacity) _mm512_storeu_si512(nodes + count, chosen);
         else _mm512_mask_storeu_epi32(nodes + count, __mmask16((1u << chosen_count) - 1u), chosen);
         count += chosen_count;
-
-        // Child ranges of the refined nodes, in index order, with their inside flag.
-        const uint32_t refined_count = uint32_t(__builtin_popcount(refine));
-        const __m512i f = _mm512_maskz_compress_epi32(refine, fc);
-        const __m512i c =
-            _mm512_maskz_compress_epi32(refine, _mm512_or_si512(cc, _mm512_maskz_mov_epi32(inside, flag)));
-        // Whole vectors: the level lists keep kListSlack (16) ranges of room.
-        uint32_t* dst = &next[next_count].first;
-        _mm512_storeu_si512(dst, _mm512_permutex2var_epi32(f, pairs_lo, c));
-        _mm512_storeu_si512(dst + 16, _mm512_permutex2var_epi32(f, pairs_hi, c));
-        next_count += refined_count;
+        appendChildren16(k, n, n.refine, next, next_count);
       }
     }
     Range* swap = cur;
@@ -175,7 +211,106 @@ FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const 
   return Status::Ok;
 }
 
+// BucketPass (select_internal.h): the cut kernel's evaluation, then for the nodes to refine
+// proj = e * scale / max(sqrt(d2) - r, kMinDistance) with projected()'s operations in its
+// order (max written so that a NaN passes through as std::max lets it), so that the buckets
+// are the bucket loop's, bit for bit; the bucket from proj's float bits.
+template <bool kCull, bool kCountPass>
+FAS_RT_TARGET void bucketPass512(BucketPass& s, const HierarchyView& v, const Prepared& p, Range* cur, Range* next) {
+  cur[0] = Range{0, v.root_count};
+  uint32_t cur_count = 1;
+  uint32_t cap = s.cap, count = s.count, top = s.top, visited = 0;
+  uint32_t* const nodes = s.nodes;
+  uint64_t grown = s.visible_roots, check_at = s.budget;
+  Constants512 k;
+  initConstants(k, p);
+  const __m512i reversed = _mm512_setr_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  const __m512i top_bits = _mm512_set1_epi32(int(s.top_bits));
+  const __m512i last_bucket = _mm512_set1_epi32(int(s.bucket_count - 1));
+  const __m512i one = _mm512_set1_epi32(1);
+  alignas(64) uint32_t bucket_of[16], growth_of[16], lanes_out[16];
+
+  while (cur_count) {
+    uint32_t next_count = 0;
+    for (uint32_t i = 0; i < cur_count; ++i) {
+      const Run run = takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
+      visited += run.end - run.first;
+      for (uint32_t base = run.first; base < run.end; base += 16) {
+        const Nodes16 n = evaluate16<kCull>(k, v, base, run.end, run.inside);
+        const __mmask16 selected = __mmask16(n.keep & ~n.refine);
+
+        // Buckets of the nodes to refine (projected() and bucketIndex()).
+        __mmask16 refined = 0, pending = 0;
+        __m512i bucket = _mm512_setzero_si512();
+        if (n.refine) {
+          const __m512 dist = _mm512_max_ps(k.min_distance, _mm512_sub_ps(_mm512_sqrt_ps(n.d2), n.r));
+          const __m512 proj = _mm512_div_ps(_mm512_mul_ps(n.e, k.scale), dist);
+          const __m512i bits = _mm512_castps_si512(proj);
+          bucket = _mm512_min_epu32(_mm512_srli_epi32(_mm512_sub_epi32(top_bits, bits), int(kBucketShift)), last_bucket);
+          bucket = _mm512_mask_mov_epi32(bucket, _mm512_cmpge_epu32_mask(bits, top_bits), _mm512_setzero_si512());
+          const __mmask16 below = _mm512_cmplt_epu32_mask(bucket, _mm512_set1_epi32(int(cap)));
+          refined = __mmask16(n.refine & below);
+          pending = __mmask16(n.refine & ~below);
+        }
+        const __m512i index = _mm512_add_epi32(_mm512_set1_epi32(int(base)), k.lane);
+        if (kCountPass) {
+          if (refined) {
+            _mm512_store_si512(bucket_of, bucket);
+            _mm512_store_si512(growth_of, _mm512_sub_epi32(n.cc, one));
+            for (uint32_t m = refined; m; m &= m - 1) {
+              const int j = __builtin_ctz(m);
+              s.hist[bucket_of[j]] += growth_of[j];
+              s.group_sum[bucket_of[j] / kBucketGroup] += growth_of[j];
+              grown += growth_of[j];
+            }
+          }
+        } else {
+          // Selected nodes up from count, pending ones down from top (the first one met
+          // highest), each as one store unless near the other end.
+          const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
+          const __m512i chosen = _mm512_maskz_compress_epi32(selected, index);
+          if (count + 16 <= top) _mm512_storeu_si512(nodes + count, chosen);
+          else _mm512_mask_storeu_epi32(nodes + count, __mmask16((1u << chosen_count) - 1u), chosen);
+          count += chosen_count;
+          if (pending) {
+            const uint32_t pending_count = uint32_t(__builtin_popcount(pending));
+            const __mmask16 at_cap = _mm512_cmpeq_epi32_mask(bucket, _mm512_set1_epi32(int(cap)));
+            const __m512i tagged = _mm512_or_si512(index, _mm512_maskz_mov_epi32(at_cap, k.flag));
+            const __m512i down = _mm512_permutexvar_epi32(reversed, _mm512_maskz_compress_epi32(pending, tagged));
+            // Lane 15 - j holds the j-th pending node: stored at top - 1 - j.
+            if (top >= count + 16) {
+              _mm512_storeu_si512(nodes + top - 16, down);
+            } else {  // next to the selected nodes: only the pending lanes
+              _mm512_store_si512(lanes_out, down);
+              for (uint32_t j = 0; j < pending_count; ++j) nodes[top - 1 - j] = lanes_out[15 - j];
+            }
+            top -= pending_count;
+          }
+        }
+        if (refined) appendChildren16(k, n, refined, next, next_count);
+        if (kCountPass) lowerCap(s, cap, grown, check_at);
+      }
+    }
+    Range* swap = cur;
+    cur = next;
+    next = swap;
+    cur_count = next_count;
+  }
+  s.cap = cap;
+  s.count = count;
+  s.top = top;
+  s.visited += visited;
+}
+
 }  // namespace
+
+void bucketPassAvx512(BucketPass& s, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
+                      bool count_pass) {
+  if (p.cull) return count_pass ? bucketPass512<true, true>(s, v, p, list_a, list_b)
+                                : bucketPass512<true, false>(s, v, p, list_a, list_b);
+  return count_pass ? bucketPass512<false, true>(s, v, p, list_a, list_b)
+                    : bucketPass512<false, false>(s, v, p, list_a, list_b);
+}
 
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                           uint32_t limit, bool& over_limit) {
@@ -183,6 +318,10 @@ Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared
                 : cutLevels512<false>(out, v, p, list_a, list_b, limit, over_limit);
 }
 
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+#undef FAS_RT_INLINE
 #undef FAS_RT_TARGET
 #endif
 

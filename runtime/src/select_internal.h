@@ -161,6 +161,66 @@ bool avx512Available();
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                           uint32_t limit, bool& over_limit);
 
+// The budgeted cut's fast start (budget.cpp): one level-synchronous pass from the roots in
+// memory order, sixteen nodes at a time with AVX-512 (cut_avx512.cpp) or eight with AVX2
+// (cut_avx2.cpp), that refines a node when it is visible, needs refinement and its bucket of
+// proj is below `cap`.
+//  - count_pass: adds child_count - 1 of each refined node to hist and group_sum and, after
+//    each chunk of nodes, lowers cap once the growth could exceed the budget (firstOver);
+//  - else: selects the nodes that need no refinement (nodes[count++]) and puts the ones left
+//    pending at the top of the output (nodes[--top], in the order met), with kFlag when
+//    their bucket is cap itself.
+constexpr uint32_t kBucketShift = 17;    // of the float bits: 2^(23 - 17) = 64 buckets per octave
+constexpr uint32_t kBucketCount = 2048;  // 32 octaves; smaller proj share the last bucket
+constexpr uint32_t kBucketGroup = 64;    // buckets per group_sum entry (an octave)
+struct BucketPass {
+  uint32_t top_bits = 0;      // float bits of the largest root proj to refine: bucket 0 starts there
+  uint32_t bucket_count = 0;  // <= kBucketCount
+  uint32_t budget = 0;
+  uint32_t visible_roots = 0;
+  uint32_t cap = 0;
+  uint32_t* hist = nullptr;       // count pass: growth per bucket
+  uint32_t* group_sum = nullptr;  // count pass: hist per group of kBucketGroup buckets
+  uint32_t* nodes = nullptr;      // output pass
+  uint32_t count = 0, top = 0;    // output pass
+  uint32_t visited = 0;
+};
+
+// Bucket of a proj (its float bits) below the largest root's: 64 per octave downwards
+// (positive floats order like their bits).
+inline uint32_t bucketIndex(uint32_t bits, uint32_t top_bits, uint32_t bucket_count) {
+  const uint32_t b = bits >= top_bits ? 0u : (top_bits - bits) >> kBucketShift;
+  return std::min(b, bucket_count - 1);
+}
+
+// The first bucket b < cap after which the cut, with every node of buckets 0..b refined and
+// each refinement counted as child_count - 1 (at least its true growth), exceeds the budget;
+// cap when there is none. The heap refines every bucket before b, so it cannot stop before b.
+inline uint32_t firstOver(const BucketPass& s, uint32_t cap) {
+  uint64_t cut = s.visible_roots;
+  uint32_t b = 0;
+  for (uint32_t g = 0; (g + 1) * kBucketGroup <= cap && cut + s.group_sum[g] <= s.budget; ++g, b += kBucketGroup)
+    cut += s.group_sum[g];
+  for (; b < cap; ++b) {
+    cut += s.hist[b];
+    if (cut > s.budget) return b;
+  }
+  return cap;
+}
+
+// The count pass's check after each chunk: lower the cap once the refinements so far could
+// exceed the budget, then again after every 1/32 of the budget of further growth.
+inline void lowerCap(const BucketPass& s, uint32_t& cap, uint64_t grown, uint64_t& check_at) {
+  if (grown <= check_at) return;
+  cap = firstOver(s, cap);
+  check_at = grown + s.budget / 32;
+}
+
+void bucketPassAvx512(BucketPass& s, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
+                      bool count_pass);
+void bucketPassAvx2(BucketPass& s, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
+                    bool count_pass);
+
 // writeMorph() of select.cpp (parents and/or morph factors) for the first out.count rounded
 // down to a multiple of 8 entries, bit-identical; returns how many it wrote.
 uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p);

@@ -14,6 +14,7 @@
 //    validator sees near-valid hierarchies, which random bytes almost never give.
 // The remaining bytes give view parameters for the selection.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -252,6 +253,18 @@ ViewParams readParams(Bytes& in, std::vector<float>& planes) {
   return p;
 }
 
+// (node, parent, morph bits) of each selected node, sorted by node.
+std::vector<std::array<uint32_t, 3>> sortedEntries(const CutOutput& out) {
+  std::vector<std::array<uint32_t, 3>> entries(out.count);
+  for (uint32_t i = 0; i < out.count; ++i) {
+    uint32_t bits;
+    std::memcpy(&bits, &out.morph[i], sizeof(bits));
+    entries[i] = {out.nodes[i], out.parents[i], bits};
+  }
+  std::sort(entries.begin(), entries.end());
+  return entries;
+}
+
 void select(Bytes& in, const HierarchyView& v) {
   const uint32_t bound = selectCutBound(v);
   std::vector<uint32_t> nodes(bound), parents(bound);
@@ -276,7 +289,10 @@ void select(Bytes& in, const HierarchyView& v) {
       checkCut(v, out);
       if (params.surfel_budget && !out.budget_exceeded && out.count > params.surfel_budget)
         broken("a cut over its budget");
-      // Every narrower kernel (AVX2, the scalar loops) gives the same cut, bit for bit.
+      // Every narrower kernel (AVX2, the scalar loops) gives the same cut, bit for bit; with a
+      // budget that binds, the same nodes with the same parents and morph factors, in an order
+      // and after a number of visits that depend on the kernel (select.h).
+      const bool binding = out.budget_limited || out.budget_exceeded;
       for (const SelectKernel kernel : {SelectKernel::Avx2, SelectKernel::Scalar}) {
         setSelectKernelLimit(kernel);
         std::vector<uint32_t> other_nodes(bound), other_parents(bound);
@@ -287,13 +303,18 @@ void select(Bytes& in, const HierarchyView& v) {
         other.morph = other_morph.data();
         const Status o = selectCut(other, v, params, scratch.data(), scratch.size());
         setSelectKernelLimit(SelectKernel::Avx512);
-        if (o != Status::Ok || other.count != out.count || other.visited != out.visited ||
-            other.budget_limited != out.budget_limited || other.budget_exceeded != out.budget_exceeded ||
-            std::memcmp(&other.threshold, &out.threshold, sizeof(float)) != 0 ||
-            std::memcmp(other.nodes, out.nodes, sizeof(uint32_t) * out.count) != 0 ||
-            std::memcmp(other.parents, out.parents, sizeof(uint32_t) * out.count) != 0 ||
-            std::memcmp(other.morph, out.morph, sizeof(float) * out.count) != 0)
-          broken("the selection kernels disagree", kernel == SelectKernel::Avx2 ? "(AVX2)" : "(scalar)");
+        bool same = o == Status::Ok && other.count == out.count && other.budget_limited == out.budget_limited &&
+                    other.budget_exceeded == out.budget_exceeded &&
+                    std::memcmp(&other.threshold, &out.threshold, sizeof(float)) == 0;
+        if (same && binding) {
+          same = sortedEntries(other) == sortedEntries(out);
+        } else if (same) {
+          same = other.visited == out.visited &&
+                 std::memcmp(other.nodes, out.nodes, sizeof(uint32_t) * out.count) == 0 &&
+                 std::memcmp(other.parents, out.parents, sizeof(uint32_t) * out.count) == 0 &&
+                 std::memcmp(other.morph, out.morph, sizeof(float) * out.count) == 0;
+        }
+        if (!same) broken("the selection kernels disagree", kernel == SelectKernel::Avx2 ? "(AVX2)" : "(scalar)");
       }
     } else if (s != Status::BadParams) broken("selectCut failed with enough memory", statusString(s));
     CutOutput coherent = out;

@@ -315,14 +315,27 @@ TEST_CASE("selectCut") {
   }
   SECTION("a binding budget with a fine threshold does not pay for the whole fine cut") {
     // Threshold 0 would select all leaves; the plain cut tried first stops once the pending
-    // nodes alone exceed the budget, so only the top levels and the heap's refinements count.
+    // nodes alone exceed the budget, so only the top levels and the refinements down to the
+    // budget's threshold count. Measured against the plain cut at that threshold (what any
+    // method visits to produce the same nodes): the bucket loop (scalar kernel) visits about
+    // 2x that, the SIMD kernels' fast start about 3x (two passes in memory order).
     ViewParams p = params(48, 40, 30, 0.f);
     p.surfel_budget = 200;
-    const CutOutput o = buf.cut(v, p);
-    REQUIRE(o.budget_limited);
-    REQUIRE(o.count <= 200);
-    INFO("visited " << o.visited << " of " << v.node_count);
-    REQUIRE(o.visited < v.node_count / 8);
+    for (const SelectKernel kernel : {SelectKernel::Avx512, SelectKernel::Avx2, SelectKernel::Scalar}) {
+      fas::rt::setSelectKernelLimit(kernel);
+      const CutOutput o = buf.cut(v, p);
+      ViewParams q = p;
+      q.surfel_budget = 0;
+      q.pixel_error = o.threshold;
+      const CutOutput plain = buf.cut(v, q);
+      fas::rt::setSelectKernelLimit(SelectKernel::Avx512);
+      INFO("kernel limit " << int(kernel) << ": visited " << o.visited << " of " << v.node_count
+                           << "; the plain cut at its threshold " << plain.visited);
+      REQUIRE(o.budget_limited);
+      REQUIRE(o.count <= 200);
+      REQUIRE(o.visited <= 4 * plain.visited);
+      if (kernel == SelectKernel::Scalar) REQUIRE(o.visited < v.node_count / 8);
+    }
   }
   SECTION("a budget below the visible roots returns the roots and says so") {
     ViewParams p = params(30, 20, 50);
@@ -771,12 +784,19 @@ TEST_CASE("selectCut: a budget gives exactly the cut of one max-heap over all pe
         p.frustum_planes = planes;
       }
       INFO("hierarchy " << h << ", view " << view << ", budget " << p.surfel_budget);
-      const CutOutput o = buf.cut(v, p, true);
       const ReferenceBudgetCut r = referenceBudgetCut(v, p);
-      REQUIRE(buf.sorted(o) == r.nodes);
-      REQUIRE(o.budget_limited == r.limited);
-      REQUIRE(o.budget_exceeded == r.exceeded);
-      REQUIRE(o.threshold == r.threshold);
+      // The SIMD kernels take the fast start (two passes in memory order), the scalar loops
+      // the bucket loop from the first bucket.
+      for (const SelectKernel kernel : {SelectKernel::Avx512, SelectKernel::Avx2, SelectKernel::Scalar}) {
+        INFO("kernel limit " << int(kernel));
+        fas::rt::setSelectKernelLimit(kernel);
+        const CutOutput o = buf.cut(v, p, true);
+        fas::rt::setSelectKernelLimit(SelectKernel::Avx512);
+        REQUIRE(buf.sorted(o) == r.nodes);
+        REQUIRE(o.budget_limited == r.limited);
+        REQUIRE(o.budget_exceeded == r.exceeded);
+        REQUIRE(o.threshold == r.threshold);
+      }
       limited_views += r.limited ? 1 : 0;
       ++compared;
     }

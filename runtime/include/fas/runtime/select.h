@@ -29,7 +29,9 @@
 // A budget that does not bind gives the plain cut at about the plain cut's cost (it is
 // computed first, and stopped as soon as it is certain to exceed the budget). One that binds
 // gives exactly the cut of a max-heap over all pending nodes, computed with buckets of proj
-// (64 per octave) and a heap only inside the bucket where the budget stops.
+// (64 per octave) and a heap only inside the bucket where the budget stops. With a SIMD
+// kernel, two passes over the nodes in memory order first find that bucket and the state the
+// heap has there (budget.cpp, "Fast start"), which makes a binding budget 1.3-3.5x faster.
 //
 // Morph factors (pop-free transitions). For each selected node n with parent p the renderer
 // draws lerp(surfel(p), surfel(n), t) with
@@ -104,7 +106,11 @@ struct CutOutput {
 // The from-roots cut without a budget runs an AVX-512 kernel on x86-64 CPUs that have it
 // (F, VL, BW, DQ), else an AVX2 one, and the parent / morph output an AVX2 kernel; scalar
 // loops elsewhere (and for outputs shorter than selectCutBound). All give the same nodes in
-// the same order and the same morph factors, bit for bit. setSelectSimd(false) forces the
+// the same order and the same morph factors, bit for bit; a budget that binds gives the same
+// nodes (each with the same parent and morph factor), threshold and flags with every kernel,
+// but the SIMD kernels' fast start lists them in another order and visits more nodes
+// (`visited`, which also differs between AVX-512 and AVX2).
+// setSelectSimd(false) forces the
 // scalar loops in this process, setSelectKernelLimit(SelectKernel::Avx2) keeps to AVX2 (for
 // tests and A/B timing, or a CPU where 512-bit code lowers the clock; safe to call at any
 // time); selectKernel() says which cut kernel runs, selectSimdActive() whether any SIMD does.
