@@ -132,6 +132,8 @@ struct Budgeted {
   uint32_t pending = 0;      // nodes in the buckets and in the heap
   uint32_t visited = 0;
   uint32_t group_sum[kBucketCount / kBucketGroup];  // fast start: see BucketPass
+  // Read once: both passes use the same kernel even if another thread changes the limit.
+  const SelectKernel kernel = selectKernel();
 
   // scratch: see cutWithBudget in select_internal.h.
   Budgeted(CutOutput& o, const HierarchyView& view, const Prepared& prepared, uint32_t b, void* scratch)
@@ -339,7 +341,7 @@ struct Budgeted {
   // at a time they cost more than the bucket loop on a hierarchy that fits in cache.
   bool fastStartApplies() const {
     return bucket_count > 1 && out.capacity >= budget && out.capacity >= v.leaf_count &&
-           selectKernel() != SelectKernel::Scalar;
+           kernel != SelectKernel::Scalar;
   }
 
   // The two passes of the fast start (BucketPass, select_internal.h) fill the scratch with
@@ -347,7 +349,7 @@ struct Budgeted {
   void bucketPass(BucketPass& s, bool count_pass) {
     Range* list_a = reinterpret_cast<Range*>(work);
     Range* list_b = list_a + v.leaf_count + kListSlack;
-    if (selectKernel() == SelectKernel::Avx512) bucketPassAvx512(s, v, p, list_a, list_b, count_pass);
+    if (kernel == SelectKernel::Avx512) bucketPassAvx512(s, v, p, list_a, list_b, count_pass);
     else bucketPassAvx2(s, v, p, list_a, list_b, count_pass);
   }
 
