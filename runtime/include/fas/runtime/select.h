@@ -109,8 +109,7 @@ struct CutOutput {
 // the same order and the same morph factors, bit for bit; a budget that binds gives the same
 // nodes (each with the same parent and morph factor), threshold and flags with every kernel,
 // but the SIMD kernels' fast start lists them in another order and visits more nodes
-// (`visited`, which also differs between AVX-512 and AVX2).
-// setSelectSimd(false) forces the
+// (`visited`, which also differs between AVX-512 and AVX2). setSelectSimd(false) forces the
 // scalar loops in this process, setSelectKernelLimit(SelectKernel::Avx2) keeps to AVX2 (for
 // tests and A/B timing, or a CPU where 512-bit code lowers the clock; safe to call at any
 // time); selectKernel() says which cut kernel runs, selectSimdActive() whether any SIMD does.
