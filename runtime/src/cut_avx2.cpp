@@ -290,12 +290,7 @@ FAS_RT_TARGET void bucketPass256(BucketPass& s, const HierarchyView& v, const Pr
           if (refined) {
             _mm256_store_si256(reinterpret_cast<__m256i*>(bucket_of), bucket);
             _mm256_store_si256(reinterpret_cast<__m256i*>(growth_of), _mm256_sub_epi32(n.cc, one));
-            for (unsigned m = refined; m; m &= m - 1) {
-              const int j = __builtin_ctz(m);
-              s.hist[bucket_of[j]] += growth_of[j];
-              s.group_sum[bucket_of[j] / kBucketGroup] += growth_of[j];
-              grown += growth_of[j];
-            }
+            addGrowth(s, refined, bucket_of, growth_of, grown);
           }
         } else {
           // Selected nodes up from count, pending ones down from top (the first one met

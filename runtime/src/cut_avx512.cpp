@@ -257,12 +257,7 @@ FAS_RT_TARGET void bucketPass512(BucketPass& s, const HierarchyView& v, const Pr
           if (refined) {
             _mm512_store_si512(bucket_of, bucket);
             _mm512_store_si512(growth_of, _mm512_sub_epi32(n.cc, one));
-            for (uint32_t m = refined; m; m &= m - 1) {
-              const int j = __builtin_ctz(m);
-              s.hist[bucket_of[j]] += growth_of[j];
-              s.group_sum[bucket_of[j] / kBucketGroup] += growth_of[j];
-              grown += growth_of[j];
-            }
+            addGrowth(s, refined, bucket_of, growth_of, grown);
           }
         } else {
           // Selected nodes up from count, pending ones down from top (the first one met

@@ -208,6 +208,21 @@ inline uint32_t firstOver(const BucketPass& s, uint32_t cap) {
   return cap;
 }
 
+#if defined(__GNUC__) || defined(__clang__)  // as the SIMD kernels that call it
+// The count pass's bookkeeping for a chunk: each refined node's growth (child_count - 1) to
+// its bucket, its bucket's group and the running total. bucket_of and growth_of by lane,
+// refined a mask of lanes.
+inline void addGrowth(BucketPass& s, uint32_t refined, const uint32_t* bucket_of, const uint32_t* growth_of,
+                      uint64_t& grown) {
+  for (uint32_t m = refined; m; m &= m - 1) {
+    const int j = __builtin_ctz(m);
+    s.hist[bucket_of[j]] += growth_of[j];
+    s.group_sum[bucket_of[j] / kBucketGroup] += growth_of[j];
+    grown += growth_of[j];
+  }
+}
+#endif
+
 // The count pass's check after each chunk: lower the cap once the refinements so far could
 // exceed the budget, then again after every 1/32 of the budget of further growth.
 inline void lowerCap(const BucketPass& s, uint32_t& cap, uint64_t grown, uint64_t& check_at) {
