@@ -11,12 +11,16 @@
 // then the selected nodes and the refined nodes' child ranges are packed with a lookup-table
 // permute and stored as whole vectors (the output keeps a scalar tail near its end; level
 // lists have kListSlack ranges of room).
-// Morph: the projected errors of eight selected nodes and of their parents (records gathered
-// by index and transposed), with the clamps of writeMorph as blends.
+// The cut also writes the parents and morph factors beside the nodes (MorphLists,
+// select_internal.h). Morph pass (for the other cuts): the projected errors of eight selected
+// nodes and of their parents (records gathered by index and transposed), with the clamps of
+// writeMorph as blends.
 // Budget: the fast-start passes (BucketPass, select_internal.h), with the cut's chunk
 // evaluation (evaluate8) and child-range append.
 
 #include "select_internal.h"
+
+#include <cstring>
 
 #if (defined(__x86_64__) || defined(_M_X64)) && (defined(__GNUC__) || defined(__clang__))
 #define FAS_RT_AVX2 1
@@ -31,7 +35,8 @@ namespace detail {
 
 bool avx2Available() { return false; }
 // Never called: avx2Available() is false.
-Status cutFromRootsAvx2(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*, uint32_t, bool&) {
+Status cutFromRootsAvx2(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*, uint32_t, bool&,
+                        const MorphLists*) {
   return Status::BadParams;
 }
 uint32_t writeMorphAvx2(CutOutput&, const HierarchyView&, const Prepared&) { return 0; }
@@ -336,8 +341,78 @@ FAS_RT_TARGET void bucketPass256(BucketPass& s, const HierarchyView& v, const Pr
 
 }  // namespace
 
-FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
-                                      Range* list_b, uint32_t limit, bool& over_limit) {
+namespace {
+
+// Parents and morph factors of a chunk's selected nodes (MorphLists in select_internal.h), as
+// writeMorph16 of cut_avx512.cpp: a lane's level-list entry is `range` plus the parent
+// changes up to it, its parent's proj that entry's slot of proj_cur. Returns the chunk's own
+// proj in node order (zero when only parents are asked for).
+struct MorphChunk {
+  const float* proj_cur;
+  uint32_t range;        // level-list entry of the chunk's first lane
+  uint32_t last_parent;  // parent of the lane before it (the run's first parent at a run's start)
+};
+
+FAS_RT_INLINE __m256 writeMorph8(const Constants256& k, const HierarchyView& v, const Nodes8& n, uint32_t base,
+                                 uint32_t lanes, uint32_t count, uint32_t capacity, float tau, CutOutput& out,
+                                 MorphChunk& m) {
+  const __m256i valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(lanes)), k.lane);
+  const __m256i parent = base + 8 <= v.node_count ? loadu(v.parent + base) : maskload(v.parent + base, valid);
+  // Lane l's entry: `range` + the parent changes in lanes 0..l (a prefix sum in three steps).
+  const __m256i up1 = _mm256_setr_epi32(0, 0, 1, 2, 3, 4, 5, 6), up2 = _mm256_setr_epi32(0, 0, 0, 1, 2, 3, 4, 5),
+                up4 = _mm256_setr_epi32(0, 0, 0, 0, 0, 1, 2, 3);
+  const __m256i one = _mm256_set1_epi32(1);
+  const __m256i before = _mm256_blend_epi32(_mm256_permutevar8x32_epi32(parent, up1), _mm256_set1_epi32(int(m.last_parent)), 1);
+  const __m256i change = _mm256_andnot_si256(_mm256_cmpeq_epi32(parent, before), valid);
+  __m256i rank = _mm256_and_si256(change, one);
+  rank = _mm256_add_epi32(rank, _mm256_and_si256(_mm256_permutevar8x32_epi32(rank, up1), _mm256_cmpgt_epi32(k.lane, k.zero_i)));
+  rank = _mm256_add_epi32(rank, _mm256_and_si256(_mm256_permutevar8x32_epi32(rank, up2), _mm256_cmpgt_epi32(k.lane, one)));
+  rank = _mm256_add_epi32(rank, _mm256_and_si256(_mm256_permutevar8x32_epi32(rank, up4),
+                                                 _mm256_cmpgt_epi32(k.lane, _mm256_set1_epi32(3))));
+  const __m256 pp = _mm256_permutevar8x32_ps(_mm256_loadu_ps(m.proj_cur + m.range), rank);
+  m.range += uint32_t(__builtin_popcount(unsigned(_mm256_movemask_ps(_mm256_castsi256_ps(change)))));
+  m.last_parent = v.parent[base + lanes - 1];
+
+  const __m256i perm = compressPermutation(n.selected);
+  const uint32_t chosen_count = uint32_t(__builtin_popcount(n.selected));
+  const bool room = count + 8 <= capacity;
+  alignas(32) uint32_t tail[8];
+  if (out.parents) {
+    const __m256i chosen = _mm256_permutevar8x32_epi32(parent, perm);
+    if (room) {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.parents + count), chosen);
+    } else {
+      _mm256_store_si256(reinterpret_cast<__m256i*>(tail), chosen);
+      for (uint32_t c = 0; c < chosen_count; ++c) out.parents[count + c] = tail[c];
+    }
+  }
+  if (!out.morph) return k.zero;
+  // projected(): e * s / max(sqrt(d2) - r, kMinDistance), max written so that NaN passes;
+  // computed in kLaneNode order, then put in node order.
+  const __m256i to_nodes = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);  // inverse of to_lanes
+  const __m256 dist = _mm256_max_ps(k.min_distance, _mm256_sub_ps(_mm256_sqrt_ps(n.d2), n.r));
+  const __m256 pn = _mm256_permutevar8x32_ps(_mm256_div_ps(_mm256_mul_ps(n.el, k.scale), dist), to_nodes);
+  // As writeMorph(): t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
+  // pp <= pn and for roots.
+  const __m256 one_f = _mm256_set1_ps(1.f);
+  __m256 t = _mm256_div_ps(_mm256_sub_ps(pp, _mm256_set1_ps(tau)), _mm256_sub_ps(pp, pn));
+  t = _mm256_and_ps(t, _mm256_cmp_ps(t, k.zero, _CMP_GE_OQ));
+  t = _mm256_blendv_ps(t, one_f, _mm256_cmp_ps(t, one_f, _CMP_GT_OQ));
+  t = _mm256_blendv_ps(one_f, t, _mm256_cmp_ps(pp, pn, _CMP_GT_OQ));
+  t = _mm256_blendv_ps(t, one_f, _mm256_castsi256_ps(_mm256_cmpeq_epi32(parent, k.ones)));
+  const __m256 chosen = _mm256_permutevar8x32_ps(t, perm);
+  if (room) {
+    _mm256_storeu_ps(out.morph + count, chosen);
+  } else {
+    _mm256_store_si256(reinterpret_cast<__m256i*>(tail), _mm256_castps_si256(chosen));
+    for (uint32_t c = 0; c < chosen_count; ++c) std::memcpy(out.morph + count + c, tail + c, 4);
+  }
+  return pn;
+}
+
+template <bool kMorph>
+FAS_RT_TARGET Status cutLevels256(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
+                                  Range* list_b, uint32_t limit, bool& over_limit, const MorphLists* morph) {
   Range* cur = list_a;
   Range* next = list_b;
   cur[0] = Range{0, v.root_count};
@@ -347,6 +422,10 @@ FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, co
   uint32_t* const nodes = out.nodes;
   Constants256 k;
   initConstants(k, p);
+  float* proj_cur = kMorph ? morph->proj_a : nullptr;
+  float* proj_next = kMorph ? morph->proj_b : nullptr;
+  if (kMorph) proj_cur[0] = 0.f;  // the roots' range: no parent (their factor is 1)
+  const bool want_proj = kMorph && out.morph;
 
   over_limit = false;
   while (cur_count) {
@@ -357,10 +436,20 @@ FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, co
     }
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
+      MorphChunk m{proj_cur, i, 0};
+      if (kMorph && i + kPrefetchDistance < cur_count) prefetch(v.parent + cur[i + kPrefetchDistance].first);
       const Run run = takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
       visited += run.end - run.first;
+      if (kMorph) m.last_parent = v.parent[run.first];
       for (uint32_t base = run.first; base < run.end; base += 8) {
         const Nodes8 n = evaluate8(k, v, base, run.end, run.inside, p.cull);
+        if (kMorph) {
+          const uint32_t lanes = run.end - base < 8 ? run.end - base : 8;
+          const __m256 pn = writeMorph8(k, v, n, base, lanes, count, capacity, out.threshold, out, m);
+          // The refined nodes' proj beside their child ranges (whole vectors: kListSlack).
+          if (want_proj && n.refine)
+            _mm256_storeu_ps(proj_next + next_count, _mm256_permutevar8x32_ps(pn, compressPermutation(n.refine)));
+        }
         // Selected nodes, in index order.
         const __m256i chosen = _mm256_permutevar8x32_epi32(_mm256_add_epi32(_mm256_set1_epi32(int(base)), k.lane),
                                                            compressPermutation(n.selected));
@@ -379,11 +468,21 @@ FAS_RT_TARGET Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, co
     Range* swap = cur;
     cur = next;
     next = swap;
+    if (kMorph) std::swap(proj_cur, proj_next);
     cur_count = next_count;
   }
   out.count = count;
   out.visited = visited;
   return Status::Ok;
+}
+
+}  // namespace
+
+Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
+                        uint32_t limit, bool& over_limit, const MorphLists* morph) {
+  if (morph && (out.parents || out.morph))
+    return cutLevels256<true>(out, v, p, list_a, list_b, limit, over_limit, morph);
+  return cutLevels256<false>(out, v, p, list_a, list_b, limit, over_limit, nullptr);
 }
 
 FAS_RT_TARGET uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p) {

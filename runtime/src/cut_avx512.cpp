@@ -5,6 +5,7 @@
 // past the mask) take over: masked stores everywhere made the large cuts 2x slower.
 // The same float operations in the same order as select.cpp's scalar loop (the runtime is
 // built with -ffp-contract=off): decisions, order and `visited` are bit-identical.
+// With MorphLists it writes the parents and morph factors too (writeMorph16).
 // Also the budgeted cut's fast-start passes (BucketPass, select_internal.h), which share the
 // chunk evaluation (evaluate16) and the child-range append with the cut kernel.
 
@@ -23,7 +24,8 @@ namespace detail {
 
 bool avx512Available() { return false; }
 // Never called: avx512Available() is false.
-Status cutFromRootsAvx512(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*, uint32_t, bool&) {
+Status cutFromRootsAvx512(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*, uint32_t, bool&,
+                          const MorphLists*) {
   return Status::BadParams;
 }
 void bucketPassAvx512(BucketPass&, const HierarchyView&, const Prepared&, Range*, Range*, bool) {}
@@ -165,9 +167,67 @@ FAS_RT_INLINE void appendChildren16(const Constants512& k, const Nodes16& n, __m
   next_count += uint32_t(__builtin_popcount(refined));
 }
 
-template <bool kCull>
+// Parents and morph factors of a chunk's selected nodes (kMorph, MorphLists in
+// select_internal.h), stored at out.parents / out.morph + count like the nodes. The lanes'
+// ranges are consecutive entries of the level list from `range` on: a lane's entry is
+// `range` plus the number of parent changes up to it (a prefix sum over the lanes), and its
+// parent's proj is read from that entry's slot of proj_cur. Returns the chunk's own proj
+// (projected()'s operations), which the refined lanes pass to their children (zero when
+// only parents are asked for).
+struct MorphChunk {
+  const float* proj_cur;
+  uint32_t range;        // level-list entry of the chunk's first lane
+  uint32_t last_parent;  // parent of the lane before it (the run's first parent at a run's start)
+};
+
+FAS_RT_INLINE __m512 writeMorph16(const Constants512& k, const HierarchyView& v, const Nodes16& n, uint32_t base,
+                                  uint32_t lanes, __mmask16 selected, uint32_t count, uint32_t capacity, float tau,
+                                  CutOutput& out, MorphChunk& m) {
+  const __mmask16 valid = __mmask16((1u << lanes) - 1u);
+  const __m512i parent = base + 16 <= v.node_count ? _mm512_loadu_si512(v.parent + base)
+                                                    : _mm512_maskz_loadu_epi32(valid, v.parent + base);
+  const __m512i zero_i = _mm512_setzero_si512(), one_i = _mm512_set1_epi32(1);
+  // Lane l's entry: `range` + the parent changes in lanes 0..l.
+  const __m512i before = _mm512_alignr_epi32(parent, _mm512_set1_epi32(int(m.last_parent)), 15);
+  const __mmask16 change = _mm512_mask_cmpneq_epi32_mask(valid, parent, before);
+  __m512i rank = _mm512_maskz_mov_epi32(change, one_i);
+  rank = _mm512_add_epi32(rank, _mm512_alignr_epi32(rank, zero_i, 15));
+  rank = _mm512_add_epi32(rank, _mm512_alignr_epi32(rank, zero_i, 14));
+  rank = _mm512_add_epi32(rank, _mm512_alignr_epi32(rank, zero_i, 12));
+  rank = _mm512_add_epi32(rank, _mm512_alignr_epi32(rank, zero_i, 8));
+  const __m512 pp = _mm512_permutexvar_ps(rank, _mm512_loadu_ps(m.proj_cur + m.range));
+  m.range += uint32_t(__builtin_popcount(change));
+  m.last_parent = v.parent[base + lanes - 1];
+
+  const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
+  const bool room = count + 16 <= capacity;
+  const __mmask16 tail = __mmask16((1u << chosen_count) - 1u);
+  if (out.parents) {
+    const __m512i chosen = _mm512_maskz_compress_epi32(selected, parent);
+    if (room) _mm512_storeu_si512(out.parents + count, chosen);
+    else _mm512_mask_storeu_epi32(out.parents + count, tail, chosen);
+  }
+  if (!out.morph) return k.zero;
+  // projected(): e * s / max(sqrt(d2) - r, kMinDistance), max written so that NaN passes.
+  const __m512 dist = _mm512_max_ps(k.min_distance, _mm512_sub_ps(_mm512_sqrt_ps(n.d2), n.r));
+  const __m512 pn = _mm512_div_ps(_mm512_mul_ps(n.e, k.scale), dist);
+  // As writeMorph(): t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
+  // pp <= pn and for roots.
+  const __m512 one = _mm512_set1_ps(1.f), t_tau = _mm512_set1_ps(tau);
+  __m512 t = _mm512_div_ps(_mm512_sub_ps(pp, t_tau), _mm512_sub_ps(pp, pn));
+  t = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(t, k.zero, _CMP_GE_OQ), t);
+  t = _mm512_mask_mov_ps(t, _mm512_cmp_ps_mask(t, one, _CMP_GT_OQ), one);
+  t = _mm512_mask_mov_ps(one, _mm512_cmp_ps_mask(pp, pn, _CMP_GT_OQ), t);
+  t = _mm512_mask_mov_ps(t, _mm512_cmpeq_epi32_mask(parent, _mm512_set1_epi32(-1)), one);
+  const __m512 chosen = _mm512_maskz_compress_ps(selected, t);
+  if (room) _mm512_storeu_ps(out.morph + count, chosen);
+  else _mm512_mask_storeu_ps(out.morph + count, tail, chosen);
+  return pn;
+}
+
+template <bool kCull, bool kMorph>
 FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
-                                  Range* list_b, uint32_t limit, bool& over_limit) {
+                                  Range* list_b, uint32_t limit, bool& over_limit, const MorphLists* morph) {
   Range* cur = list_a;
   Range* next = list_b;
   cur[0] = Range{0, v.root_count};
@@ -177,6 +237,10 @@ FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const 
   const uint32_t capacity = out.capacity;
   Constants512 k;
   initConstants(k, p);
+  float* proj_cur = kMorph ? morph->proj_a : nullptr;
+  float* proj_next = kMorph ? morph->proj_b : nullptr;
+  if (kMorph) proj_cur[0] = 0.f;  // the roots' range: no parent (their factor is 1)
+  const bool want_proj = kMorph && out.morph;
 
   over_limit = false;
   while (cur_count) {
@@ -187,11 +251,20 @@ FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const 
     }
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
+      MorphChunk m{proj_cur, i, 0};
+      if (kMorph && i + kPrefetchDistance < cur_count) prefetch(v.parent + cur[i + kPrefetchDistance].first);
       const Run run = takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
       visited += run.end - run.first;
+      if (kMorph) m.last_parent = v.parent[run.first];
       for (uint32_t base = run.first; base < run.end; base += 16) {
         const Nodes16 n = evaluate16<kCull>(k, v, base, run.end, run.inside);
         const __mmask16 selected = __mmask16(n.keep & ~n.refine);
+        if (kMorph) {
+          const uint32_t lanes = run.end - base < 16 ? run.end - base : 16;
+          const __m512 pn = writeMorph16(k, v, n, base, lanes, selected, count, capacity, out.threshold, out, m);
+          // The refined nodes' proj beside their child ranges (whole vectors: kListSlack).
+          if (want_proj) _mm512_storeu_ps(proj_next + next_count, _mm512_maskz_compress_ps(n.refine, pn));
+        }
         // Selected nodes, in index order (near the output's end a masked store: never past it).
         const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
         const __m512i chosen = _mm512_maskz_compress_epi32(selected, _mm512_add_epi32(_mm512_set1_epi32(int(base)), k.lane));
@@ -204,6 +277,7 @@ FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const 
     Range* swap = cur;
     cur = next;
     next = swap;
+    if (kMorph) std::swap(proj_cur, proj_next);
     cur_count = next_count;
   }
   out.count = count;
@@ -308,9 +382,12 @@ void bucketPassAvx512(BucketPass& s, const HierarchyView& v, const Prepared& p, 
 }
 
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
-                          uint32_t limit, bool& over_limit) {
-  return p.cull ? cutLevels512<true>(out, v, p, list_a, list_b, limit, over_limit)
-                : cutLevels512<false>(out, v, p, list_a, list_b, limit, over_limit);
+                          uint32_t limit, bool& over_limit, const MorphLists* morph) {
+  if (morph && (out.parents || out.morph))
+    return p.cull ? cutLevels512<true, true>(out, v, p, list_a, list_b, limit, over_limit, morph)
+                  : cutLevels512<false, true>(out, v, p, list_a, list_b, limit, over_limit, morph);
+  return p.cull ? cutLevels512<true, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr)
+                : cutLevels512<false, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr);
 }
 
 #if defined(__GNUC__) && !defined(__clang__)

@@ -214,17 +214,22 @@ Status cutFromRootsT(CutOutput& out, uint32_t* front, uint32_t* front_count, con
 
 std::atomic<uint32_t> g_kernel_limit{uint32_t(SelectKernel::Avx512)};
 
-// limit and over_limit: see detail::overLimit (kNoLimit: the whole cut).
+// limit and over_limit: see detail::overLimit (kNoLimit: the whole cut). With `morph` (no
+// front), a SIMD kernel writes the parents and morph factors as well and sets morph_written.
 template <bool kFront>
 Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, const HierarchyView& v,
-                    const Prepared& p, Range* list_a, Range* list_b, uint32_t limit, bool& over_limit) {
+                    const Prepared& p, Range* list_a, Range* list_b, uint32_t limit, bool& over_limit,
+                    const detail::MorphLists* morph, bool& morph_written) {
+  morph_written = false;
   // With capacity >= leaf_count every write is in bounds (selected nodes are disjoint subtrees).
   const bool checked = out.capacity < v.leaf_count;
   // The common case (no front, full-size output) has a SIMD kernel; the rest stays scalar.
   if (!kFront && !checked) {
     const SelectKernel kernel = selectKernel();
-    if (kernel == SelectKernel::Avx512) return detail::cutFromRootsAvx512(out, v, p, list_a, list_b, limit, over_limit);
-    if (kernel == SelectKernel::Avx2) return detail::cutFromRootsAvx2(out, v, p, list_a, list_b, limit, over_limit);
+    if (kernel != SelectKernel::Scalar) morph_written = morph && (out.parents || out.morph);
+    if (kernel == SelectKernel::Avx512)
+      return detail::cutFromRootsAvx512(out, v, p, list_a, list_b, limit, over_limit, morph);
+    if (kernel == SelectKernel::Avx2) return detail::cutFromRootsAvx2(out, v, p, list_a, list_b, limit, over_limit, morph);
   }
   if (p.cull)
     return checked ? cutFromRootsT<kFront, true, true>(out, front, front_count, v, p, list_a, list_b, limit, over_limit)
@@ -277,6 +282,12 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
   if (os != Status::Ok) return os;
   void* aligned = alignUp(scratch, 8, scratch_bytes);
   const uint32_t leaves = v.leaf_count;
+  // Scratch: two level lists of ranges, then the proj beside each list's ranges (MorphLists).
+  Range* list_a = static_cast<Range*>(aligned);
+  Range* list_b = list_a + leaves + detail::kListSlack;
+  float* proj = reinterpret_cast<float*>(list_b + leaves + detail::kListSlack);
+  const detail::MorphLists morph{proj, proj + leaves + detail::kListSlack};
+  bool morph_written = false;
   Status s;
   if (params.surfel_budget) {
     if (state) state->count = 0;
@@ -285,23 +296,23 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
     // only a cut over the budget is redone coarsest-first.
     // The plain cut stops as soon as it is certain to exceed the budget (a fine threshold with
     // a binding budget does not pay for its deep levels).
-    Range* list_a = static_cast<Range*>(aligned);
     bool over = false;
-    s = cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_a + leaves + detail::kListSlack,
-                            params.surfel_budget, over);
+    s = cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, params.surfel_budget, over, &morph,
+                            morph_written);
     if (s != Status::Ok || over || out.count > params.surfel_budget) {
       const uint32_t plain_visited = s == Status::Ok ? out.visited : 0;
       resetOutput(out, p);
+      morph_written = false;
       s = detail::cutWithBudget(out, v, p, params.surfel_budget, aligned);
       out.visited += plain_visited;
     }
   } else {
-    Range* list_a = static_cast<Range*>(aligned);
-    Range* list_b = list_a + leaves + detail::kListSlack;
     uint32_t fronts = 0;
     bool over = false;  // never set without a limit
-    s = state ? cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over)
-              : cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, detail::kNoLimit, over);
+    s = state ? cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over,
+                                   nullptr, morph_written)
+              : cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, detail::kNoLimit, over, &morph,
+                                    morph_written);
     if (state) {
       if (s == Status::Ok) {
         std::swap(state->front, state->spare);
@@ -316,7 +327,7 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
     out.count = 0;
     return s;
   }
-  writeMorph(out, v, p);
+  if (!morph_written) writeMorph(out, v, p);
   return Status::Ok;
 }
 
@@ -413,9 +424,10 @@ void frustumPlanesFromMatrix(float planes[24], const float m[16]) {
 uint32_t selectCutBound(const HierarchyView& view) { return view.leaf_count; }
 
 size_t selectScratchBound(const HierarchyView& view) {
-  // Two level lists of leaf_count + kListSlack 8-byte ranges (or, for a binding budget, the
-  // trial list or heap and the bucket chunks: 16 bytes per leaf + 64), plus alignment slack.
-  return (size_t(view.leaf_count) + detail::kListSlack) * 16 + 8;
+  // Two level lists of leaf_count + kListSlack 8-byte ranges and a float beside each range
+  // (MorphLists), or, for a binding budget, the trial list or heap and the bucket chunks (16
+  // bytes per leaf + 64); plus alignment slack.
+  return (size_t(view.leaf_count) + detail::kListSlack) * 24 + 8;
 }
 
 void setSelectSimd(bool enabled) { setSelectKernelLimit(enabled ? SelectKernel::Avx512 : SelectKernel::Scalar); }

@@ -141,6 +141,17 @@ inline bool overLimit(uint32_t count, const Range* list, uint32_t list_count, bo
   return lower > limit;
 }
 
+// Parents and morph factors written by a SIMD cut kernel beside the selected nodes, instead of
+// writeMorph()'s separate pass, which reads each selected node's and parent's record again in
+// no memory order. Each refined node's proj is kept beside its child range (proj_a[i] for
+// list_a[i], proj_b likewise; leaf_count + kListSlack floats each), and a lane finds its
+// parent's entry by counting the changes of parent index along the run. Bit-identical to
+// writeMorph(): proj is projected()'s operations on the kernel's own d2.
+struct MorphLists {
+  float* proj_a = nullptr;
+  float* proj_b = nullptr;
+};
+
 // The from-roots threshold cut without a front (plain, or a budget's first attempt), with
 // out.capacity >= leaf_count, evaluated eight nodes at a time with AVX2 (cut_avx2.cpp). Same node set, order and `visited` as the
 // scalar loop: the same float operations in the same order (no contraction into FMA), so
@@ -149,8 +160,9 @@ inline bool overLimit(uint32_t count, const Range* list, uint32_t list_count, bo
 bool avx2Available();
 // With limit < kNoLimit the cut stops as soon as it is certain to hold more than `limit`
 // nodes (sets over_limit, returns Ok with an unusable output): see overLimit().
+// With `morph`, out.parents and out.morph (those not null) are written too (MorphLists).
 Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
-                        uint32_t limit, bool& over_limit);
+                        uint32_t limit, bool& over_limit, const MorphLists* morph);
 // The budgeted cut of select.h (budget.cpp): `scratch` holds at least 16 * leaf_count + 64
 // bytes, 8-byte aligned. Returns Ok or BufferTooSmall (out.capacity).
 Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget, void* scratch);
@@ -159,7 +171,7 @@ Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, 
 // Only call when avx512Available().
 bool avx512Available();
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
-                          uint32_t limit, bool& over_limit);
+                          uint32_t limit, bool& over_limit, const MorphLists* morph);
 
 // The budgeted cut's fast start (budget.cpp): one level-synchronous pass from the roots in
 // memory order, sixteen nodes at a time with AVX-512 (cut_avx512.cpp) or eight with AVX2

@@ -734,6 +734,28 @@ TEST_CASE("selectCut: the SIMD kernels select and morph exactly as the scalar lo
           INFO(report.problem);
           REQUIRE(report.ok);
         }
+        // The kernels write parents and morph factors beside the nodes: each output alone, and
+        // a budget that does not bind (its plain cut is the result), give the same bits.
+        CutOutput only_morph = simd.output(true);
+        only_morph.parents = nullptr;
+        std::fill(simd.morph.begin(), simd.morph.end(), -1.f);
+        REQUIRE(fas::rt::selectCut(only_morph, v, p, simd.scratch.data(), simd.scratch.size()) == Status::Ok);
+        REQUIRE(only_morph.count == b.count);
+        REQUIRE(std::memcmp(simd.morph.data(), scalar.morph.data(), sizeof(float) * b.count) == 0);
+        CutOutput only_parents = simd.output(true);
+        only_parents.morph = nullptr;
+        std::fill(simd.parents.begin(), simd.parents.end(), 0u);
+        REQUIRE(fas::rt::selectCut(only_parents, v, p, simd.scratch.data(), simd.scratch.size()) == Status::Ok);
+        REQUIRE(std::equal(simd.parents.begin(), simd.parents.begin() + b.count, scalar.parents.begin()));
+        ViewParams loose = p;
+        loose.surfel_budget = std::max(b.count, 1u);
+        std::fill(simd.morph.begin(), simd.morph.end(), -1.f);
+        const CutOutput c = simd.cut(v, loose, true);
+        REQUIRE(c.count == b.count);
+        REQUIRE_FALSE(c.budget_limited);
+        REQUIRE(std::equal(simd.nodes.begin(), simd.nodes.begin() + c.count, scalar.nodes.begin()));
+        REQUIRE(std::equal(simd.parents.begin(), simd.parents.begin() + c.count, scalar.parents.begin()));
+        REQUIRE(std::memcmp(simd.morph.data(), scalar.morph.data(), sizeof(float) * c.count) == 0);
       }
     }
   }

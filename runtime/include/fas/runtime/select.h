@@ -104,8 +104,9 @@ struct CutOutput {
 };
 
 // The from-roots cut without a budget runs an AVX-512 kernel on x86-64 CPUs that have it
-// (F, VL, BW, DQ), else an AVX2 one, and the parent / morph output an AVX2 kernel; scalar
-// loops elsewhere (and for outputs shorter than selectCutBound). All give the same nodes in
+// (F, VL, BW, DQ), else an AVX2 one, which also writes the parents and morph factors (the
+// separate pass for the other cuts is AVX2); scalar loops elsewhere (and for outputs shorter
+// than selectCutBound). All give the same nodes in
 // the same order and the same morph factors, bit for bit; a budget that binds gives the same
 // nodes (each with the same parent and morph factor), threshold and flags with every kernel,
 // but the SIMD kernels' fast start lists them in another order and visits more nodes
