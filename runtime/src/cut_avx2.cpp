@@ -359,11 +359,15 @@ FAS_RT_INLINE __m256 writeMorph8(const Constants256& k, const HierarchyView& v, 
   const __m256i valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(lanes)), k.lane);
   const __m256i parent = base + 8 <= v.node_count ? loadu(v.parent + base) : maskload(v.parent + base, valid);
   // Lane l's entry: `range` + the parent changes in lanes 0..l (a prefix sum in three steps).
+  // A change at lane 0 moves `range` itself, so that the window of eight entries from it
+  // covers every lane.
   const __m256i up1 = _mm256_setr_epi32(0, 0, 1, 2, 3, 4, 5, 6), up2 = _mm256_setr_epi32(0, 0, 0, 1, 2, 3, 4, 5),
                 up4 = _mm256_setr_epi32(0, 0, 0, 0, 0, 1, 2, 3);
   const __m256i one = _mm256_set1_epi32(1);
   const __m256i before = _mm256_blend_epi32(_mm256_permutevar8x32_epi32(parent, up1), _mm256_set1_epi32(int(m.last_parent)), 1);
-  const __m256i change = _mm256_andnot_si256(_mm256_cmpeq_epi32(parent, before), valid);
+  const __m256i changed = _mm256_andnot_si256(_mm256_cmpeq_epi32(parent, before), valid);
+  m.range += unsigned(_mm256_movemask_ps(_mm256_castsi256_ps(changed))) & 1u;
+  const __m256i change = _mm256_blend_epi32(changed, k.zero_i, 1);
   __m256i rank = _mm256_and_si256(change, one);
   rank = _mm256_add_epi32(rank, _mm256_and_si256(_mm256_permutevar8x32_epi32(rank, up1), _mm256_cmpgt_epi32(k.lane, k.zero_i)));
   rank = _mm256_add_epi32(rank, _mm256_and_si256(_mm256_permutevar8x32_epi32(rank, up2), _mm256_cmpgt_epi32(k.lane, one)));

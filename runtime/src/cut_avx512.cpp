@@ -187,9 +187,12 @@ FAS_RT_INLINE __m512 writeMorph16(const Constants512& k, const HierarchyView& v,
   const __m512i parent = base + 16 <= v.node_count ? _mm512_loadu_si512(v.parent + base)
                                                     : _mm512_maskz_loadu_epi32(valid, v.parent + base);
   const __m512i zero_i = _mm512_setzero_si512(), one_i = _mm512_set1_epi32(1);
-  // Lane l's entry: `range` + the parent changes in lanes 0..l.
+  // Lane l's entry: `range` + the parent changes in lanes 0..l. A change at lane 0 moves
+  // `range` itself, so that the window of sixteen entries from it covers every lane.
   const __m512i before = _mm512_alignr_epi32(parent, _mm512_set1_epi32(int(m.last_parent)), 15);
-  const __mmask16 change = _mm512_mask_cmpneq_epi32_mask(valid, parent, before);
+  __mmask16 change = _mm512_mask_cmpneq_epi32_mask(valid, parent, before);
+  m.range += change & 1u;
+  change = __mmask16(change & ~1u);
   __m512i rank = _mm512_maskz_mov_epi32(change, one_i);
   rank = _mm512_add_epi32(rank, _mm512_alignr_epi32(rank, zero_i, 15));
   rank = _mm512_add_epi32(rank, _mm512_alignr_epi32(rank, zero_i, 14));

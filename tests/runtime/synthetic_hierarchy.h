@@ -311,5 +311,44 @@ inline SyntheticHierarchy makeKdHierarchy(const float* positions, const float* r
   return s;
 }
 
+// One root over `count` chains of single-child nodes, `depth` nodes below the root (the last
+// one a leaf at positions[i], radii[i]): below the root every sibling range holds one node, so
+// consecutive lanes of a SIMD chunk all have different parents. Errors grow up each chain.
+inline SyntheticHierarchy makeCombHierarchy(const float* positions, const float* radii, uint32_t count, uint32_t depth) {
+  SyntheticHierarchy s;
+  s.leaf_count = count;
+  s.root_count = 1;
+  const size_t n = 1 + size_t(count) * depth;
+  s.parent.resize(n);
+  s.first_child.assign(n, 0);
+  s.child_count.assign(n, 0);
+  s.step.assign(n, 0);
+  s.error.assign(n, 0.f);
+  s.bounds.assign(4 * n, 0.f);
+  s.parent[0] = rt::kNoNode;
+  s.first_child[0] = 1;
+  s.child_count[0] = count;
+  for (uint32_t d = 1; d <= depth; ++d)
+    for (uint32_t i = 0; i < count; ++i) {
+      const size_t node = 1 + size_t(d - 1) * count + i;
+      s.parent[node] = d == 1 ? 0u : uint32_t(node - count);
+      if (d < depth) {
+        s.first_child[node] = uint32_t(node + count);
+        s.child_count[node] = 1;
+      } else {
+        float* b = &s.bounds[4 * node];
+        b[0] = positions[3 * i], b[1] = positions[3 * i + 1], b[2] = positions[3 * i + 2], b[3] = radii[i];
+      }
+    }
+  finishBottomUp(s, false);
+  // Nearly equal errors along a chain (each the rounded-up sphere's) would all refine at once:
+  // spread them, level d by depth - d + 1 (still never smaller than a child's).
+  for (uint32_t d = 1; d < depth; ++d)
+    for (uint32_t i = 0; i < count; ++i) s.error[1 + size_t(d - 1) * count + i] *= float(depth - d + 1);
+  s.error[0] *= float(depth + 1);
+  addLevels(s, 3);
+  return s;
+}
+
 }  // namespace test
 }  // namespace fas

@@ -694,6 +694,8 @@ TEST_CASE("selectCut: the SIMD kernels select and morph exactly as the scalar lo
   hierarchies.push_back(fas::test::makeKdHierarchy(positions, radii, count, 5, 12));
   hierarchies.push_back(fas::test::makeKdHierarchy(positions, radii, count, 5, 40));
   hierarchies.push_back(fas::test::makeKdHierarchy(positions, radii, 11, 3, 5));
+  // Single-child chains: every lane of a chunk has another parent (found by fuzzing).
+  hierarchies.push_back(fas::test::makeCombHierarchy(positions, radii, 100, 4));
   for (size_t h = 0; h < hierarchies.size(); ++h) {
     const HierarchyView v = hierarchies[h].view();
     std::vector<uint8_t> vscratch(fas::rt::validateScratchBound(v.node_count));
