@@ -200,38 +200,43 @@ void benchHierarchy(const char* name, const HierarchyView& v, const float center
         const glm::vec3 e = c + (eye - c) * std::pow(0.9995f, float(f));
         path[f].camera_position[0] = e.x, path[f].camera_position[1] = e.y, path[f].camera_position[2] = e.z;
       }
-      // The path is run three times and each mode's best pass is kept (shared machine).
-      double t_roots = 1e30, t_coherent = 1e30;
-      uint64_t selected = 0, visited_roots = 0, visited_coherent = 0;
-      for (int pass = 0; pass < 3; ++pass) {
-        double pass_roots = 0.0, pass_coherent = 0.0;
-        selected = visited_roots = visited_coherent = 0;
-        b.state.count = 0;
-        CutOutput warm = b.output(false);
-        fas::rt::selectCutCoherent(warm, b.state, v, path[0], b.scratch.data(), b.scratch.size());
-        for (int f = 1; f < frames; ++f) {
-          double a = CpuClock::now();
-          const CutOutput ro = runCut(b, v, path[f], false);
-          pass_roots += CpuClock::now() - a;
-          visited_roots += ro.visited;
-          CutOutput co = b.output(false);
-          a = CpuClock::now();
-          fas::rt::selectCutCoherent(co, b.state, v, path[f], b.scratch.data(), b.scratch.size());
-          pass_coherent += CpuClock::now() - a;
-          visited_coherent += co.visited;
-          selected += co.count;
-          if (co.count != ro.count) {
-            std::fprintf(stderr, "bench_runtime: coherent cut differs from the from-roots cut\n");
-            std::exit(1);
+      // The path is run three times and each mode's best pass is kept (shared machine); then
+      // again with parents and morph factors (what a pop-free renderer asks for every frame).
+      for (const bool morph : {false, true}) {
+        double t_roots = 1e30, t_coherent = 1e30;
+        uint64_t selected = 0, visited_roots = 0, visited_coherent = 0;
+        for (int pass = 0; pass < 3; ++pass) {
+          double pass_roots = 0.0, pass_coherent = 0.0;
+          selected = visited_roots = visited_coherent = 0;
+          b.state.count = 0;
+          CutOutput warm = b.output(morph);
+          fas::rt::selectCutCoherent(warm, b.state, v, path[0], b.scratch.data(), b.scratch.size());
+          for (int f = 1; f < frames; ++f) {
+            double a = CpuClock::now();
+            const CutOutput ro = runCut(b, v, path[f], morph);
+            pass_roots += CpuClock::now() - a;
+            visited_roots += ro.visited;
+            CutOutput co = b.output(morph);
+            a = CpuClock::now();
+            fas::rt::selectCutCoherent(co, b.state, v, path[f], b.scratch.data(), b.scratch.size());
+            pass_coherent += CpuClock::now() - a;
+            visited_coherent += co.visited;
+            selected += co.count;
+            if (co.count != ro.count) {
+              std::fprintf(stderr, "bench_runtime: coherent cut differs from the from-roots cut\n");
+              std::exit(1);
+            }
           }
+          t_roots = std::min(t_roots, pass_roots);
+          t_coherent = std::min(t_coherent, pass_coherent);
         }
-        t_roots = std::min(t_roots, pass_roots);
-        t_coherent = std::min(t_coherent, pass_coherent);
+        const uint32_t avg = uint32_t(selected / (frames - 1));
+        row(morph ? "moving + morph, roots" : "moving, from roots", t_roots / (frames - 1), avg,
+            uint32_t(visited_roots / (frames - 1)));
+        row(morph ? "moving + morph, coh." : "moving, coherent", t_coherent / (frames - 1), avg,
+            uint32_t(visited_coherent / (frames - 1)));
+        std::printf("%-9s coherent speedup %.2fx%s\n", "", t_roots / t_coherent, morph ? " (with morph)" : "");
       }
-      const uint32_t avg = uint32_t(selected / (frames - 1));
-      row("moving, from roots", t_roots / (frames - 1), avg, uint32_t(visited_roots / (frames - 1)));
-      row("moving, coherent", t_coherent / (frames - 1), avg, uint32_t(visited_coherent / (frames - 1)));
-      std::printf("%-9s coherent speedup %.2fx\n", "", t_roots / t_coherent);
     }
   }
 }

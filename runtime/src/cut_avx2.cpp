@@ -396,6 +396,7 @@ FAS_RT_INLINE __m256 writeMorph8(const Constants256& k, const HierarchyView& v, 
   const __m256i to_nodes = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);  // inverse of to_lanes
   const __m256 dist = _mm256_max_ps(k.min_distance, _mm256_sub_ps(_mm256_sqrt_ps(n.d2), n.r));
   const __m256 pn = _mm256_permutevar8x32_ps(_mm256_div_ps(_mm256_mul_ps(n.el, k.scale), dist), to_nodes);
+  if (!n.selected) return pn;
   // As writeMorph(): t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
   // pp <= pn and for roots.
   const __m256 one_f = _mm256_set1_ps(1.f);

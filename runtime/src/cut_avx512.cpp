@@ -214,6 +214,7 @@ FAS_RT_INLINE __m512 writeMorph16(const Constants512& k, const HierarchyView& v,
   // projected(): e * s / max(sqrt(d2) - r, kMinDistance), max written so that NaN passes.
   const __m512 dist = _mm512_max_ps(k.min_distance, _mm512_sub_ps(_mm512_sqrt_ps(n.d2), n.r));
   const __m512 pn = _mm512_div_ps(_mm512_mul_ps(n.e, k.scale), dist);
+  if (!selected) return pn;
   // As writeMorph(): t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
   // pp <= pn and for roots.
   const __m512 one = _mm512_set1_ps(1.f), t_tau = _mm512_set1_ps(tau);
@@ -266,7 +267,7 @@ FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const 
           const uint32_t lanes = run.end - base < 16 ? run.end - base : 16;
           const __m512 pn = writeMorph16(k, v, n, base, lanes, selected, count, capacity, out.threshold, out, m);
           // The refined nodes' proj beside their child ranges (whole vectors: kListSlack).
-          if (want_proj) _mm512_storeu_ps(proj_next + next_count, _mm512_maskz_compress_ps(n.refine, pn));
+          if (want_proj && n.refine) _mm512_storeu_ps(proj_next + next_count, _mm512_maskz_compress_ps(n.refine, pn));
         }
         // Selected nodes, in index order (near the output's end a masked store: never past it).
         const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
