@@ -10,9 +10,10 @@
 // asset given with --asset (read with the formats asset reader).
 //
 // Usage: bench_runtime [--leaves N] [--cuts N,N,...] [--kernel avx512|avx2|scalar] [--no-igea] [--kd-igea]
-//                      [--data DIR] [--asset FILE]
+//                      [--huge-pages] [--data DIR] [--asset FILE]
 // (--cuts: the cut sizes to time, default 10000,100000,300000,1000000; --kernel: the widest
-// selection kernel to use, default the widest the CPU has)
+// selection kernel to use, default the widest the CPU has; --huge-pages: the hierarchy and the
+// buffers on 2 MB pages, as an engine can put them)
 
 #include <algorithm>
 #include <chrono>
@@ -23,6 +24,9 @@
 #include <string>
 #include <time.h>
 #include <vector>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
@@ -66,11 +70,84 @@ using fas::rt::ViewParams;
 
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
+// --huge-pages: the hierarchy arrays and every per-query buffer in memory the kernel is asked
+// to back with 2 MB pages (Linux transparent huge pages, madvise). A cut reads nodes spread
+// over the whole hierarchy; with 4 KB pages most of its runs also miss the TLB.
+bool g_huge_pages = false;
+
+template <class T>
+struct HugeAllocator {
+  using value_type = T;
+  HugeAllocator() = default;
+  template <class U>
+  HugeAllocator(const HugeAllocator<U>&) {}
+  static constexpr size_t kHuge = size_t(2) << 20;
+  T* allocate(size_t n) {
+#ifdef __linux__
+    if (g_huge_pages && n * sizeof(T) >= kHuge) {
+      const size_t bytes = (n * sizeof(T) + kHuge - 1) / kHuge * kHuge;
+      // Over-allocate by one huge page to align the start on a 2 MB boundary.
+      void* raw = mmap(nullptr, bytes + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+      if (raw == MAP_FAILED) throw std::bad_alloc();
+      // The next 2 MB boundary after the mapping's (page-aligned) start: at least a page of
+      // unused head, where the mapping's start is kept for deallocate().
+      const uintptr_t start = (reinterpret_cast<uintptr_t>(raw) + kHuge) / kHuge * kHuge;
+      madvise(reinterpret_cast<void*>(start), bytes, MADV_HUGEPAGE);
+      reinterpret_cast<void**>(start)[-1] = raw;
+      return reinterpret_cast<T*>(start);
+    }
+#endif
+    return static_cast<T*>(::operator new(n * sizeof(T)));
+  }
+  void deallocate(T* p, size_t n) {
+#ifdef __linux__
+    if (g_huge_pages && n * sizeof(T) >= kHuge) {
+      const size_t bytes = (n * sizeof(T) + kHuge - 1) / kHuge * kHuge;
+      munmap(reinterpret_cast<void**>(p)[-1], bytes + kHuge);
+      return;
+    }
+#endif
+    ::operator delete(p);
+  }
+  template <class U>
+  bool operator==(const HugeAllocator<U>&) const { return true; }
+};
+template <class T>
+using HugeVector = std::vector<T, HugeAllocator<T>>;
+
+// The view's arrays copied into HugeVectors (only with --huge-pages; else the view as given).
+struct HugeCopy {
+  HugeVector<uint32_t> parent, first_child, child_count, step;
+  HugeVector<float> error, bounds;
+  HierarchyView view;
+  explicit HugeCopy(const HierarchyView& v) : view(v) {
+    if (!g_huge_pages) return;
+    const size_t n = v.node_count;
+    parent.assign(v.parent, v.parent + n), first_child.assign(v.first_child, v.first_child + n);
+    child_count.assign(v.child_count, v.child_count + n), step.assign(v.step, v.step + n);
+    error.assign(v.error, v.error + n), bounds.assign(v.bounds, v.bounds + 4 * n);
+    view.parent = parent.data(), view.first_child = first_child.data(), view.child_count = child_count.data();
+    view.step = step.data(), view.error = error.data(), view.bounds = bounds.data();
+  }
+};
+
+// AnonHugePages of this process, kB (-1 where unknown).
+long anonHugeKb() {
+  std::FILE* f = std::fopen("/proc/self/smaps_rollup", "r");
+  if (!f) return -1;
+  char line[256];
+  long kb = -1;
+  while (std::fgets(line, sizeof line, f))
+    if (std::sscanf(line, "AnonHugePages: %ld kB", &kb) == 1) break;
+  std::fclose(f);
+  return kb;
+}
+
 struct Buffers {
-  std::vector<uint32_t> nodes, parents, copy;
-  std::vector<float> morph;
-  std::vector<uint8_t> scratch;
-  std::vector<uint32_t> state_memory;
+  HugeVector<uint32_t> nodes, parents, copy;
+  HugeVector<float> morph;
+  HugeVector<uint8_t> scratch;
+  HugeVector<uint32_t> state_memory;
   fas::rt::CutState state;
   explicit Buffers(const HierarchyView& v)
       : nodes(fas::rt::selectCutBound(v)), parents(nodes.size()), copy(nodes.size()), morph(nodes.size()),
@@ -134,10 +211,14 @@ float thresholdFor(Buffers& b, const HierarchyView& v, ViewParams p, uint32_t ta
   return std::sqrt(lo * hi);
 }
 
-void benchHierarchy(const char* name, const HierarchyView& v, const float center[3], float extent,
+void benchHierarchy(const char* name, const HierarchyView& given, const float center[3], float extent,
                     const std::vector<uint32_t>& targets) {
-  std::printf("\n== %s: %u nodes, %u leaves, %u roots ==\n", name, v.node_count, v.leaf_count, v.root_count);
+  std::printf("\n== %s: %u nodes, %u leaves, %u roots ==\n", name, given.node_count, given.leaf_count,
+              given.root_count);
+  const HugeCopy huge(given);
+  const HierarchyView& v = huge.view;
   Buffers b(v);
+  if (g_huge_pages) std::printf("huge pages: %ld MB of this process on 2 MB pages\n", anonHugeKb() / 1024);
   ViewParams p;
   // Camera above and in front of the model, looking at its center, 60 degrees, 1080p.
   const glm::vec3 c(center[0], center[1], center[2]);
@@ -317,11 +398,12 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--kernel") && i + 1 < argc && !std::strcmp(argv[i + 1], "scalar"))
       ++i, fas::rt::setSelectKernelLimit(fas::rt::SelectKernel::Scalar);
     else if (!std::strcmp(argv[i], "--no-igea")) igea = false;
+    else if (!std::strcmp(argv[i], "--huge-pages")) g_huge_pages = true;
     else if (!std::strcmp(argv[i], "--kd-igea")) kd_igea = true;
     else if (!std::strcmp(argv[i], "--asset") && i + 1 < argc) asset_path = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data_dir = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_runtime [--leaves N] [--cuts N,N,...] [--kernel avx512|avx2|scalar] [--no-igea] [--kd-igea] [--data DIR] [--asset FILE]\n");
+      std::fprintf(stderr, "usage: bench_runtime [--leaves N] [--cuts N,N,...] [--kernel avx512|avx2|scalar] [--no-igea] [--kd-igea] [--huge-pages] [--data DIR] [--asset FILE]\n");
       return 1;
     }
   }

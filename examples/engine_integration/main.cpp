@@ -81,9 +81,6 @@ int main(int argc, char** argv) {
   std::vector<uint32_t> nodes(fas::rt::selectCutBound(view)), parents(nodes.size());
   std::vector<float> morph(nodes.size());
   std::vector<uint8_t> scratch(fas::rt::selectScratchBound(view));
-  std::vector<uint32_t> state_memory(fas::rt::cutStateBytes(view) / sizeof(uint32_t));
-  fas::rt::CutState cut_state;
-  fas::rt::initCutState(cut_state, state_memory.data(), state_memory.size() * sizeof(uint32_t), view);
   fas::rt::LevelSelector level_state;
   float model_sphere[4];
   fas::rt::modelBoundingSphere(model_sphere, view);
@@ -113,8 +110,11 @@ int main(int argc, char** argv) {
     out.parents = parents.data();
     out.morph = morph.data();
     out.capacity = uint32_t(nodes.size());
-    const fas::rt::Status s =
-        fas::rt::selectCutCoherent(out, cut_state, view, params, scratch.data(), scratch.size());
+    // From the roots: with morph factors every frame, the frame-coherent update
+    // (selectCutCoherent with a CutState) gains little over this and is slower on large cuts;
+    // it pays when only the nodes are needed (docs/runtime.md, "Parents and morph factors in
+    // the cut kernels").
+    const fas::rt::Status s = fas::rt::selectCut(out, view, params, scratch.data(), scratch.size());
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (s != fas::rt::Status::Ok) {
       std::fprintf(stderr, "frame %u: %s\n", f, fas::rt::statusString(s));

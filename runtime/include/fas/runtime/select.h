@@ -134,6 +134,9 @@ Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& pa
 // view when bounds are nested (see above; order may differ). Memory: cutStateBytes(view)
 // bytes, caller-owned, passed to initCutState. With a surfel budget this falls back to
 // selectCut (the budgeted cut is not a threshold cut of the previous frame) and resets the state.
+// With parents or morph factors asked for, every selected node's record is read each frame
+// anyway: the coherent update then gains little over selectCut (whose SIMD kernels write them
+// as they select), and on large cuts it is slower (docs/runtime.md).
 // A state whose memory was overwritten gives BadParams (or BufferTooSmall) and is reset, never
 // an out-of-bounds access.
 // The fields are managed by initCutState and selectCutCoherent; set count = 0 to restart (e.g.
