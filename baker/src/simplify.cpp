@@ -272,10 +272,15 @@ void Simplifier::setList(uint32_t n, const std::vector<uint32_t>& list) {
   }
 }
 
+// A 4-ary heap: half the levels of a binary one, and a node's four children share a cache
+// line (8-byte entries), so a sift touches half as many lines of heap_ and of heap_pos_. Pops
+// come in the same order as from any heap: the order (rank, then node) is total.
+constexpr size_t kHeapArity = 4;
+
 void Simplifier::siftUp(size_t k) {
   const HeapEntry e = heap_[k];
   while (k > 0) {
-    const size_t parent = (k - 1) / 2;
+    const size_t parent = (k - 1) / kHeapArity;
     if (!heapBefore(e, heap_[parent])) break;
     heapPlace(k, heap_[parent]);
     k = parent;
@@ -287,9 +292,12 @@ void Simplifier::siftDown(size_t k) {
   const HeapEntry e = heap_[k];
   const size_t n = heap_.size();
   for (;;) {
-    size_t c = 2 * k + 1;
-    if (c >= n) break;
-    if (c + 1 < n && heapBefore(heap_[c + 1], heap_[c])) ++c;
+    const size_t first = kHeapArity * k + 1;
+    if (first >= n) break;
+    size_t c = first;
+    const size_t end = std::min(first + kHeapArity, n);
+    for (size_t j = first + 1; j < end; ++j)
+      if (heapBefore(heap_[j], heap_[c])) c = j;
     if (!heapBefore(heap_[c], e)) break;
     heapPlace(k, heap_[c]);
     k = c;
@@ -691,7 +699,7 @@ void Simplifier::run() {
       heap_pos_[i] = static_cast<uint32_t>(heap_.size());
       heap_.push_back({rankOf(keyFor(i, cost0[i]), false), i});
     }
-  for (size_t k = heap_.size() / 2; k-- > 0;) siftDown(k);
+  for (size_t k = (heap_.size() + kHeapArity - 2) / kHeapArity; k-- > 0;) siftDown(k);
   std::vector<float>().swap(cost0);
   st_.seconds_initial_costs = secondsSince(t1);
   st_.cpu_seconds_initial_costs = cpuNow() - c1;
