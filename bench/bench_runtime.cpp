@@ -18,9 +18,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <new>
 #include <string>
 #include <time.h>
 #include <vector>
@@ -72,7 +74,8 @@ double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 
 // --huge-pages: the hierarchy arrays and every per-query buffer in memory the kernel is asked
 // to back with 2 MB pages (Linux transparent huge pages, madvise). A cut reads nodes spread
-// over the whole hierarchy; with 4 KB pages most of its runs also miss the TLB.
+// over the whole hierarchy, so with 4 KB pages its runs may also miss the TLB (on the
+// development machine it made no difference: docs/runtime.md).
 bool g_huge_pages = false;
 
 template <class T>
