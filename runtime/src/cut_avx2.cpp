@@ -347,12 +347,6 @@ namespace {
 // writeMorph16 of cut_avx512.cpp: a lane's level-list entry is `range` plus the parent
 // changes up to it, its parent's proj that entry's slot of proj_cur. Returns the chunk's own
 // proj in node order (zero when only parents are asked for).
-struct MorphChunk {
-  const float* proj_cur;
-  uint32_t range;        // level-list entry of the chunk's first lane
-  uint32_t last_parent;  // parent of the lane before it (the run's first parent at a run's start)
-};
-
 FAS_RT_INLINE __m256 writeMorph8(const Constants256& k, const HierarchyView& v, const Nodes8& n, uint32_t base,
                                  uint32_t lanes, uint32_t count, uint32_t capacity, float tau, CutOutput& out,
                                  MorphChunk& m) {
@@ -485,7 +479,7 @@ FAS_RT_TARGET Status cutLevels256(CutOutput& out, const HierarchyView& v, const 
 
 Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                         uint32_t limit, bool& over_limit, const MorphLists* morph) {
-  if (morph && (out.parents || out.morph))
+  if (morph)
     return cutLevels256<true>(out, v, p, list_a, list_b, limit, over_limit, morph);
   return cutLevels256<false>(out, v, p, list_a, list_b, limit, over_limit, nullptr);
 }

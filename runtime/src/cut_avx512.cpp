@@ -174,12 +174,6 @@ FAS_RT_INLINE void appendChildren16(const Constants512& k, const Nodes16& n, __m
 // parent's proj is read from that entry's slot of proj_cur. Returns the chunk's own proj
 // (projected()'s operations), which the refined lanes pass to their children (zero when
 // only parents are asked for).
-struct MorphChunk {
-  const float* proj_cur;
-  uint32_t range;        // level-list entry of the chunk's first lane
-  uint32_t last_parent;  // parent of the lane before it (the run's first parent at a run's start)
-};
-
 FAS_RT_INLINE __m512 writeMorph16(const Constants512& k, const HierarchyView& v, const Nodes16& n, uint32_t base,
                                   uint32_t lanes, __mmask16 selected, uint32_t count, uint32_t capacity, float tau,
                                   CutOutput& out, MorphChunk& m) {
@@ -387,7 +381,7 @@ void bucketPassAvx512(BucketPass& s, const HierarchyView& v, const Prepared& p, 
 
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                           uint32_t limit, bool& over_limit, const MorphLists* morph) {
-  if (morph && (out.parents || out.morph))
+  if (morph)
     return p.cull ? cutLevels512<true, true>(out, v, p, list_a, list_b, limit, over_limit, morph)
                   : cutLevels512<false, true>(out, v, p, list_a, list_b, limit, over_limit, morph);
   return p.cull ? cutLevels512<true, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr)

@@ -226,7 +226,7 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
   // The common case (no front, full-size output) has a SIMD kernel; the rest stays scalar.
   if (!kFront && !checked) {
     const SelectKernel kernel = selectKernel();
-    if (kernel != SelectKernel::Scalar) morph_written = morph && (out.parents || out.morph);
+    if (kernel != SelectKernel::Scalar) morph_written = morph != nullptr;
     if (kernel == SelectKernel::Avx512)
       return detail::cutFromRootsAvx512(out, v, p, list_a, list_b, limit, over_limit, morph);
     if (kernel == SelectKernel::Avx2) return detail::cutFromRootsAvx2(out, v, p, list_a, list_b, limit, over_limit, morph);
@@ -286,7 +286,8 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
   Range* list_a = static_cast<Range*>(aligned);
   Range* list_b = list_a + leaves + detail::kListSlack;
   float* proj = reinterpret_cast<float*>(list_b + leaves + detail::kListSlack);
-  const detail::MorphLists morph{proj, proj + leaves + detail::kListSlack};
+  const detail::MorphLists lists{proj, proj + leaves + detail::kListSlack};
+  const detail::MorphLists* morph = out.parents || out.morph ? &lists : nullptr;
   bool morph_written = false;
   Status s;
   if (params.surfel_budget) {
@@ -297,7 +298,7 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
     // The plain cut stops as soon as it is certain to exceed the budget (a fine threshold with
     // a binding budget does not pay for its deep levels).
     bool over = false;
-    s = cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, params.surfel_budget, over, &morph,
+    s = cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, params.surfel_budget, over, morph,
                             morph_written);
     if (s != Status::Ok || over || out.count > params.surfel_budget) {
       const uint32_t plain_visited = s == Status::Ok ? out.visited : 0;
@@ -311,7 +312,7 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
     bool over = false;  // never set without a limit
     s = state ? cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over,
                                    nullptr, morph_written)
-              : cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, detail::kNoLimit, over, &morph,
+              : cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, detail::kNoLimit, over, morph,
                                     morph_written);
     if (state) {
       if (s == Status::Ok) {

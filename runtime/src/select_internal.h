@@ -151,6 +151,13 @@ struct MorphLists {
   float* proj_a = nullptr;
   float* proj_b = nullptr;
 };
+// A kernel's place in the current level list while it writes morph output: the lanes of a
+// chunk take the entries from `range` on, one more at each change of parent.
+struct MorphChunk {
+  const float* proj_cur;
+  uint32_t range;        // level-list entry of the chunk's first lane
+  uint32_t last_parent;  // parent of the lane before it (the run's first parent at a run's start)
+};
 
 // The from-roots threshold cut without a front (plain, or a budget's first attempt), with
 // out.capacity >= leaf_count, evaluated eight nodes at a time with AVX2 (cut_avx2.cpp). Same node set, order and `visited` as the
@@ -160,7 +167,8 @@ struct MorphLists {
 bool avx2Available();
 // With limit < kNoLimit the cut stops as soon as it is certain to hold more than `limit`
 // nodes (sets over_limit, returns Ok with an unusable output): see overLimit().
-// With `morph`, out.parents and out.morph (those not null) are written too (MorphLists).
+// With `morph` (only when out.parents or out.morph is set), those not null are written too
+// (MorphLists).
 Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                         uint32_t limit, bool& over_limit, const MorphLists* morph);
 // The budgeted cut of select.h (budget.cpp): `scratch` holds at least 16 * leaf_count + 64
