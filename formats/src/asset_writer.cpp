@@ -37,41 +37,55 @@ struct BinBuilder {
 
   // One bufferView of `count` elements of `stride` bytes. Vertex views get byteStride + target.
   int addView(const void* data, size_t count, size_t stride, bool vertex, const char* filter = nullptr) {
+    if (!compress) {
+      uint8_t* dst = appendView(count, stride, vertex);
+      if (count) std::memcpy(dst, data, count * stride);
+      return int(views.size()) - 1;
+    }
     Json view = Json::object();
     const size_t bytes = count * stride;
-    if (!compress) {
-      align(bin);
-      view["buffer"] = 0;
-      view["byteOffset"] = bin.size();
-      view["byteLength"] = bytes;
-      if (vertex) view["byteStride"] = stride;
-      if (vertex) view["target"] = kArrayBuffer;
-      const uint8_t* p = static_cast<const uint8_t*>(data);
-      bin.insert(bin.end(), p, p + bytes);
-    } else {
-      fallback_bytes = (fallback_bytes + 3) & ~size_t(3);
-      view["buffer"] = 1;
-      view["byteOffset"] = fallback_bytes;
-      view["byteLength"] = bytes;
-      view["byteStride"] = stride;  // required by EXT_meshopt_compression mode ATTRIBUTES
-      if (vertex) view["target"] = kArrayBuffer;
-      fallback_bytes += bytes;
-      std::vector<uint8_t> encoded(meshopt_encodeVertexBufferBound(count, stride));
-      encoded.resize(meshopt_encodeVertexBuffer(encoded.data(), encoded.size(), data, count, stride));
-      align(bin);
-      Json ext = Json::object();
-      ext["buffer"] = 0;
-      ext["byteOffset"] = bin.size();
-      ext["byteLength"] = encoded.size();
-      ext["byteStride"] = stride;
-      ext["count"] = count;
-      ext["mode"] = "ATTRIBUTES";
-      if (filter) ext["filter"] = filter;
-      view["extensions"]["EXT_meshopt_compression"] = ext;
-      bin.insert(bin.end(), encoded.begin(), encoded.end());
-    }
+    fallback_bytes = (fallback_bytes + 3) & ~size_t(3);
+    view["buffer"] = 1;
+    view["byteOffset"] = fallback_bytes;
+    view["byteLength"] = bytes;
+    view["byteStride"] = stride;  // required by EXT_meshopt_compression mode ATTRIBUTES
+    if (vertex) view["target"] = kArrayBuffer;
+    fallback_bytes += bytes;
+    // Encoded straight into the buffer: room for the bound, then cut to what was used.
+    align(bin);
+    const size_t offset = bin.size();
+    bin.resize(offset + meshopt_encodeVertexBufferBound(count, stride));
+    const size_t encoded = meshopt_encodeVertexBuffer(bin.data() + offset, bin.size() - offset, data, count, stride);
+    bin.resize(offset + encoded);
+    Json ext = Json::object();
+    ext["buffer"] = 0;
+    ext["byteOffset"] = offset;
+    ext["byteLength"] = encoded;
+    ext["byteStride"] = stride;
+    ext["count"] = count;
+    ext["mode"] = "ATTRIBUTES";
+    if (filter) ext["filter"] = filter;
+    view["extensions"]["EXT_meshopt_compression"] = ext;
     views.push_back(view);
     return int(views.size()) - 1;
+  }
+
+  // Uncompressed only: appends a view of `count` elements of `stride` bytes and returns its
+  // bytes for the caller to fill (valid until the next append), so that large attributes are
+  // written once, in place, instead of built in a temporary array and copied.
+  uint8_t* appendView(size_t count, size_t stride, bool vertex) {
+    assert(!compress);
+    align(bin);
+    Json view = Json::object();
+    view["buffer"] = 0;
+    view["byteOffset"] = bin.size();
+    view["byteLength"] = count * stride;
+    if (vertex) view["byteStride"] = stride;
+    if (vertex) view["target"] = kArrayBuffer;
+    views.push_back(view);
+    const size_t offset = bin.size();
+    bin.resize(offset + count * stride);
+    return bin.data() + offset;
   }
 
   int addAccessor(int view, int component_type, bool normalized, const char* type, size_t count,
@@ -143,7 +157,41 @@ Attributes addPoints(BinBuilder& b, const SurfelCloud& pool, const uint32_t* nod
     assert(!nodes || nodes[i] < pool.size());
     return nodes ? nodes[i] : i;
   };
-  if (!quantize) {
+  if (!quantize && !b.compress) {
+    // Each attribute written in place, one pass over the nodes per attribute.
+    float lo[3] = {0.f, 0.f, 0.f}, hi[3] = {0.f, 0.f, 0.f};
+    uint8_t* dst = b.appendView(count, 12, true);
+    for (size_t i = 0; i < count; ++i) {
+      const float* p = &pool.positions[3 * node(i)];
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = i ? std::min(lo[a], p[a]) : p[a];
+        hi[a] = i ? std::max(hi[a], p[a]) : p[a];
+      }
+      std::memcpy(dst + 12 * i, p, 12);
+    }
+    at.position = b.addAccessor(int(b.views.size()) - 1, kFloat, false, "VEC3", count,
+                                Json::array({num(lo[0]), num(lo[1]), num(lo[2])}),
+                                Json::array({num(hi[0]), num(hi[1]), num(hi[2])}));
+    dst = b.appendView(count, 12, true);
+    for (size_t i = 0; i < count; ++i) {
+      float n[3];
+      unitNormal(n, &pool.normals[3 * node(i)]);
+      std::memcpy(dst + 12 * i, n, 12);
+    }
+    at.normal = b.addAccessor(int(b.views.size()) - 1, kFloat, false, "VEC3", count);
+    dst = b.appendView(count, 12, true);
+    for (size_t i = 0; i < count; ++i) {
+      const float* c = &pool.colors[3 * node(i)];
+      const float clamped[3] = {clamp01(c[0]), clamp01(c[1]), clamp01(c[2])};
+      std::memcpy(dst + 12 * i, clamped, 12);
+    }
+    at.color = b.addAccessor(int(b.views.size()) - 1, kFloat, false, "VEC3", count);
+    dst = b.appendView(count, 4, true);
+    for (size_t i = 0; i < count; ++i) std::memcpy(dst + 4 * i, &pool.radii[node(i)], 4);
+    at.radius = b.addAccessor(int(b.views.size()) - 1, kFloat, false, "SCALAR", count);
+    return at;
+  }
+  if (!quantize) {  // lossless floats, meshopt-encoded (the hierarchy's pool of a compressed asset)
     std::vector<float> pos(3 * count), nrm(3 * count), col(3 * count), rad(count);
     float lo[3] = {0.f, 0.f, 0.f}, hi[3] = {0.f, 0.f, 0.f};
     for (size_t i = 0; i < count; ++i) {
@@ -214,6 +262,16 @@ void buildGltf(std::string& out_json, std::vector<uint8_t>& out_bin, const Baked
   BinBuilder b;
   b.compress = options.compress;
   const size_t level_count = asset.levels.size();
+  // The buffer's size without compression (an upper bound with it, nearly): reserved once, so
+  // that appending 100+ MB does not copy it on every doubling (a tenth of a large bake's time).
+  {
+    size_t level_points = 0;
+    for (const BakedLevel& level : asset.levels) level_points += level.nodes.size();
+    const size_t views = 5 * level_count + 10;  // each padded by at most 3 bytes
+    // A level point: 40 B of attributes and its 4 B index; a node: 40 B of attributes, five
+    // 4 B arrays and a 16 B sphere.
+    b.bin.reserve(44 * level_points + 76 * asset.parent.size() + 4 * views);
+  }
   const Grid grid = makeGrid(asset.pool);
 
   Json meshes = Json::array(), nodes = Json::array();
