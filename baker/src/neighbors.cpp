@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "overlap.h"
+#include "parallel.h"
 
 namespace fas {
 
@@ -289,9 +290,6 @@ class StaticDiskGrid {
   size_t size() const { return id_.size(); }
   // The id stored at index k (storage order: level, column, x; spatially coherent).
   uint32_t idAt(size_t k) const { return id_[k]; }
-  // Appends the id of every disk overlapping the one stored at k (itself excluded), ascending;
-  // returns the count.
-  size_t query(std::vector<uint32_t>& out, size_t k) const;
   // Calls emit(m) for every stored index m >= after, m != k, whose disk overlaps disk k (any
   // order). With after = k + 1 every overlapping pair is found exactly once.
   template <class Emit>
@@ -413,39 +411,6 @@ void StaticDiskGrid::scan(size_t k, size_t after, Emit&& emit) const {
   }
 }
 
-size_t StaticDiskGrid::query(std::vector<uint32_t>& out, size_t k) const {
-  const size_t base = out.size();
-  scan(k, 0, [&](size_t m) { out.push_back(id_[m]); });
-  // Each id sits in one column: no duplicates, only the columns' interleaving to undo.
-  std::sort(out.begin() + base, out.end());
-  return out.size() - base;
-}
-
-// Appends a growing sequence in fixed blocks, so that collecting the pairs never holds a
-// reallocation's two copies or an over-reserved array.
-class BlockList {
- public:
-  void append(const uint32_t* v, size_t count) {
-    while (count > 0) {
-      if (blocks_.empty() || blocks_.back().size() == kBlock) {
-        blocks_.emplace_back();
-        blocks_.back().reserve(kBlock);
-      }
-      std::vector<uint32_t>& b = blocks_.back();
-      const size_t take = std::min(count, kBlock - b.size());
-      b.insert(b.end(), v, v + take);
-      v += take, count -= take, size_ += take;
-    }
-  }
-  size_t size() const { return size_; }
-  uint32_t operator[](size_t e) const { return blocks_[e / kBlock][e % kBlock]; }
-
- private:
-  static constexpr size_t kBlock = size_t(1) << 16;
-  std::vector<std::vector<uint32_t>> blocks_;
-  size_t size_ = 0;
-};
-
 // Sets out.begin from out.count with the lists in Morton order of their owners; returns the
 // total length.
 uint64_t layOutInSpatialOrder(NeighborLists& out, const float* positions) {
@@ -459,43 +424,53 @@ uint64_t layOutInSpatialOrder(NeighborLists& out, const float* positions) {
   return total;
 }
 
-// One thread: every overlapping pair is tested once (from its earlier disk in storage order)
-// and written into both lists, which halves the search. The pairs are kept as half lists of
-// storage indices until the degrees are known, then scattered and each list sorted by id.
-void collectPairsOnce(NeighborLists& out, StaticDiskGrid& grid, const float* positions) {
+// Every overlapping pair is tested once (from its earlier disk in storage order) and written
+// into both lists, which halves the search. The half lists (each disk's partners later in
+// storage order, as storage indices) are collected per chunk of storage order on any number of
+// workers; the degrees, the layout and the scatter then follow that order, and each list is
+// sorted by id at the end: the lists are the same for any worker count.
+void collectPairs(NeighborLists& out, StaticDiskGrid& grid, const float* positions, uint32_t workers) {
   const size_t n = grid.size();
-  BlockList half;                          // partners (storage indices) of every k, k ascending
+  constexpr size_t kChunk = 4096;
+  std::vector<std::vector<uint32_t>> half((n + kChunk - 1) / kChunk);
   std::vector<uint32_t> half_count(n, 0);  // per storage index
-  {
-    std::vector<uint32_t> tmp;
-    for (size_t k = 0; k < n; ++k) {
-      tmp.clear();
-      grid.scan(k, k + 1, [&](size_t m) { tmp.push_back(static_cast<uint32_t>(m)); });
-      half_count[k] = static_cast<uint32_t>(tmp.size());
-      half.append(tmp.data(), tmp.size());
+  forEachChunk(n, kChunk, workers, [&](size_t c, size_t begin, size_t end) {
+    std::vector<uint32_t>& partners = half[c];
+    for (size_t k = begin; k < end; ++k) {
+      const size_t before = partners.size();
+      grid.scan(k, k + 1, [&](size_t m) { partners.push_back(static_cast<uint32_t>(m)); });
+      half_count[k] = static_cast<uint32_t>(partners.size() - before);
     }
-    grid.releaseDisks();
-  }
+    partners.shrink_to_fit();
+  });
+  grid.releaseDisks();
   // Degrees in storage order (out.count is indexed by id; the half lists by storage index).
   std::vector<uint32_t> degree(half_count);
-  for (size_t e = 0; e < half.size(); ++e) ++degree[half[e]];
+  for (const std::vector<uint32_t>& partners : half)
+    for (const uint32_t m : partners) ++degree[m];
   // The lists are laid out in Morton order of their owners: the collapse loop reads the lists
   // of spatial neighbors together, and the grid's (level, column) order would spread them.
   for (size_t k = 0; k < n; ++k) out.count[grid.idAt(k)] = degree[k];
   std::vector<uint32_t>().swap(degree);
   const uint64_t total = layOutInSpatialOrder(out, positions);
-  std::fill(out.count.begin(), out.count.end(), 0u);  // the fill below counts again
+  std::fill(out.count.begin(), out.count.end(), 0u);  // the scatter below counts again
   out.list.resize(total);
-  for (size_t k = 0, e = 0; k < n; ++k) {
-    const uint32_t i = grid.idAt(k);
-    for (const size_t end = e + half_count[k]; e < end; ++e) {
-      const uint32_t j = grid.idAt(half[e]);
-      out.list[out.begin[i] + out.count[i]++] = j;
-      out.list[out.begin[j] + out.count[j]++] = i;
+  for (size_t c = 0, k = 0; c < half.size(); ++c) {
+    const uint32_t* e = half[c].data();
+    for (const size_t end = std::min(n, (c + 1) * kChunk); k < end; ++k) {
+      const uint32_t i = grid.idAt(k);
+      for (const uint32_t* last = e + half_count[k]; e != last; ++e) {
+        const uint32_t j = grid.idAt(*e);
+        out.list[out.begin[i] + out.count[i]++] = j;
+        out.list[out.begin[j] + out.count[j]++] = i;
+      }
     }
+    std::vector<uint32_t>().swap(half[c]);
   }
-  for (size_t i = 0; i < n; ++i)
-    std::sort(out.list.begin() + out.begin[i], out.list.begin() + out.begin[i] + out.count[i]);
+  forEachChunk(n, 4 * kChunk, workers, [&](size_t, size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i)
+      std::sort(out.list.begin() + out.begin[i], out.list.begin() + out.begin[i] + out.count[i]);
+  });
 }
 
 }  // namespace
@@ -511,35 +486,7 @@ void queryAllNeighbors(NeighborLists& out, const float* positions, const float* 
   // (the search is memory-bound).
   const uint32_t workers =
       std::max<uint32_t>(1, std::min<uint32_t>(resolveThreadCount(threads), uint32_t((n + 4095) / 4096)));
-  if (workers == 1) {
-    collectPairsOnce(out, grid, positions);
-    return;
-  }
-  // Several workers: a counting pass, then each worker fills its contiguous range of the order
-  // in place (no second copy of the lists; identical result for any worker count).
-  auto parallel = [&](auto&& body) {
-    std::vector<std::thread> pool;
-    for (uint32_t w = 0; w < workers; ++w)
-      pool.emplace_back([&, w] {
-        std::vector<uint32_t> tmp;
-        body(size_t(n) * w / workers, size_t(n) * (w + 1) / workers, tmp);
-      });
-    for (auto& t : pool) t.join();
-  };
-  parallel([&](size_t b, size_t e, std::vector<uint32_t>& tmp) {
-    for (size_t k = b; k < e; ++k) {
-      tmp.clear();
-      out.count[grid.idAt(k)] = static_cast<uint32_t>(grid.query(tmp, k));
-    }
-  });
-  out.list.resize(layOutInSpatialOrder(out, positions));
-  parallel([&](size_t b, size_t e, std::vector<uint32_t>& tmp) {
-    for (size_t k = b; k < e; ++k) {
-      tmp.clear();
-      grid.query(tmp, k);
-      std::copy(tmp.begin(), tmp.end(), out.list.begin() + out.begin[grid.idAt(k)]);
-    }
-  });
+  collectPairs(out, grid, positions, workers);
 }
 
 void buildNeighborLists(NeighborLists& out, const SurfelCloud& cloud, uint32_t threads) {
