@@ -1,7 +1,7 @@
 # fas-bake and fas-eval command-line tools (argv -> BakeConfig -> formats + baker).
 
 # fas-eval: metrics, renders and report of a baked asset against its original (docs/metrics.md).
-add_executable(fas-eval eval_main.cpp)
+add_executable(fas-eval eval_main.cpp huge_pages.cpp)
 target_link_libraries(fas-eval PRIVATE fas::baker fas::formats)
 target_compile_features(fas-eval PRIVATE cxx_std_20)
 fas_set_warnings(fas-eval)
@@ -16,7 +16,7 @@ target_compile_features(fas_bake_cli PUBLIC cxx_std_20)
 fas_set_warnings(fas_bake_cli)
 
 # fas-bake: model -> baked multi-level glTF point asset (docs/cli.md).
-add_executable(fas-bake main.cpp)
+add_executable(fas-bake main.cpp huge_pages.cpp)
 target_link_libraries(fas-bake PRIVATE fas_bake_cli)
 fas_set_warnings(fas-bake)
 install(TARGETS fas-bake)
