@@ -411,10 +411,9 @@ void StaticDiskGrid::scan(size_t k, size_t after, Emit&& emit) const {
   }
 }
 
-// Sets out.begin from out.count with the lists in Morton order of their owners; returns the
-// total length.
-uint64_t layOutInSpatialOrder(NeighborLists& out, const float* positions) {
-  std::vector<uint32_t> order;
+// Sets out.begin from out.count with the lists in Morton order of their owners (`order`, the
+// owners in memory order); returns the total length.
+uint64_t layOutInSpatialOrder(NeighborLists& out, std::vector<uint32_t>& order, const float* positions) {
   spatialOrder(order, positions, out.count.size());
   uint64_t total = 0;
   for (const uint32_t i : order) {
@@ -452,7 +451,8 @@ void collectPairs(NeighborLists& out, StaticDiskGrid& grid, const float* positio
   // of spatial neighbors together, and the grid's (level, column) order would spread them.
   for (size_t k = 0; k < n; ++k) out.count[grid.idAt(k)] = degree[k];
   std::vector<uint32_t>().swap(degree);
-  const uint64_t total = layOutInSpatialOrder(out, positions);
+  std::vector<uint32_t> order;
+  const uint64_t total = layOutInSpatialOrder(out, order, positions);
   std::fill(out.count.begin(), out.count.end(), 0u);  // the scatter below counts again
   out.list.resize(total);
   for (size_t c = 0, k = 0; c < half.size(); ++c) {
@@ -467,9 +467,12 @@ void collectPairs(NeighborLists& out, StaticDiskGrid& grid, const float* positio
     }
     std::vector<uint32_t>().swap(half[c]);
   }
+  // In memory order: the lists are read and written front to back.
   forEachChunk(n, 4 * kChunk, workers, [&](size_t, size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i)
+    for (size_t k = begin; k < end; ++k) {
+      const uint32_t i = order[k];
       std::sort(out.list.begin() + out.begin[i], out.list.begin() + out.begin[i] + out.count[i]);
+    }
   });
 }
 
