@@ -162,7 +162,7 @@ int run(int argc, char** argv) {
   fas::AssetWriteOptions write_options;
   write_options.compress = args.config.compress;
   std::vector<fas::OutputFile> files;
-  if (!fas::buildAssetFiles(files, asset, args.output, write_options, message) ||
+  if (!fas::buildAssetFilesStreamed(files, asset, args.output, write_options, message) ||
       !fas::writeFilesAtomic(files, message)) {
     progress.finish();
     return error(kExitOutput, message);

@@ -9,6 +9,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 
@@ -26,22 +27,40 @@ constexpr int kArrayBuffer = 34962;
 // Float -> double for JSON: exact, so a reader gets the same float back.
 double num(float v) { return double(v); }
 
+// Fills elements [first, first + count) of a view at dst (count * stride bytes).
+using FillView = std::function<void(size_t first, size_t count, uint8_t* dst)>;
+
+// An uncompressed view recorded for streaming: where it starts in buffer 0 and how to fill it.
+struct StreamedView {
+  size_t offset, count, stride;
+  FillView fill;
+};
+
 struct BinBuilder {
   bool compress = false;
-  std::vector<uint8_t> bin;      // buffer 0: the bytes in the file
+  // Uncompressed only: views are recorded (`streamed`), not filled, and produced by
+  // streamBuffer() while the file is written; `bin` stays empty.
+  bool stream = false;
+  std::vector<uint8_t> bin;      // buffer 0: the bytes in the file (unless streamed)
+  size_t size = 0;               // buffer 0's length so far
+  std::vector<StreamedView> streamed;
   size_t fallback_bytes = 0;     // buffer 1 (compress only): the decoded layout, no data
   Json views = Json::array();
   Json accessors = Json::array();
 
-  static void align(std::vector<uint8_t>& v) { v.resize((v.size() + 3) & ~size_t(3), 0); }
+  size_t alignedSize() const { return (size + 3) & ~size_t(3); }
+  void alignEnd() {
+    size = alignedSize();
+    if (!stream) bin.resize(size, 0);
+  }
 
-  // One bufferView of `count` elements of `stride` bytes. Vertex views get byteStride + target.
+  // One bufferView of `count` elements of `stride` bytes copied from `data` (which, when
+  // streamed, must outlive the write). Vertex views get byteStride + target.
   int addView(const void* data, size_t count, size_t stride, bool vertex, const char* filter = nullptr) {
-    if (!compress) {
-      uint8_t* dst = appendView(count, stride, vertex);
-      if (count) std::memcpy(dst, data, count * stride);
-      return int(views.size()) - 1;
-    }
+    if (!compress)
+      return addFilledView(count, stride, vertex, [data, stride](size_t first, size_t n, uint8_t* dst) {
+        if (n) std::memcpy(dst, static_cast<const uint8_t*>(data) + first * stride, n * stride);
+      });
     Json view = Json::object();
     const size_t bytes = count * stride;
     fallback_bytes = (fallback_bytes + 3) & ~size_t(3);
@@ -52,11 +71,12 @@ struct BinBuilder {
     if (vertex) view["target"] = kArrayBuffer;
     fallback_bytes += bytes;
     // Encoded straight into the buffer: room for the bound, then cut to what was used.
-    align(bin);
-    const size_t offset = bin.size();
+    alignEnd();
+    const size_t offset = size;
     bin.resize(offset + meshopt_encodeVertexBufferBound(count, stride));
     const size_t encoded = meshopt_encodeVertexBuffer(bin.data() + offset, bin.size() - offset, data, count, stride);
     bin.resize(offset + encoded);
+    size = bin.size();
     Json ext = Json::object();
     ext["buffer"] = 0;
     ext["byteOffset"] = offset;
@@ -70,22 +90,27 @@ struct BinBuilder {
     return int(views.size()) - 1;
   }
 
-  // Uncompressed only: appends a view of `count` elements of `stride` bytes and returns its
-  // bytes for the caller to fill (valid until the next append), so that large attributes are
-  // written once, in place, instead of built in a temporary array and copied.
-  uint8_t* appendView(size_t count, size_t stride, bool vertex) {
+  // Uncompressed only: a view of `count` elements of `stride` bytes that `fill` writes, at
+  // once into `bin`, or when streamed while the file is written (so large attributes are
+  // written once, never built in a temporary array and copied).
+  int addFilledView(size_t count, size_t stride, bool vertex, FillView fill) {
     assert(!compress);
-    align(bin);
+    alignEnd();
     Json view = Json::object();
     view["buffer"] = 0;
-    view["byteOffset"] = bin.size();
+    view["byteOffset"] = size;
     view["byteLength"] = count * stride;
     if (vertex) view["byteStride"] = stride;
     if (vertex) view["target"] = kArrayBuffer;
     views.push_back(view);
-    const size_t offset = bin.size();
-    bin.resize(offset + count * stride);
-    return bin.data() + offset;
+    if (stream) {
+      streamed.push_back({size, count, stride, std::move(fill)});
+    } else {
+      bin.resize(size + count * stride);
+      fill(0, count, bin.data() + size);
+    }
+    size += count * stride;
+    return int(views.size()) - 1;
   }
 
   int addAccessor(int view, int component_type, bool normalized, const char* type, size_t count,
@@ -153,42 +178,49 @@ struct Attributes {
 Attributes addPoints(BinBuilder& b, const SurfelCloud& pool, const uint32_t* nodes, size_t count,
                      bool quantize, const Grid& grid) {
   Attributes at;
-  auto node = [&](size_t i) -> size_t {
-    assert(!nodes || nodes[i] < pool.size());
+  // By value: a streamed view's fill calls it after this function has returned.
+  const SurfelCloud* cloud = &pool;
+  auto node = [nodes, cloud](size_t i) -> size_t {
+    (void)cloud;
+    assert(!nodes || nodes[i] < cloud->size());
     return nodes ? nodes[i] : i;
   };
   if (!quantize && !b.compress) {
-    // Each attribute written in place, one pass over the nodes per attribute.
+    // Each attribute filled in place (or while streamed), one pass over the nodes each.
     float lo[3] = {0.f, 0.f, 0.f}, hi[3] = {0.f, 0.f, 0.f};
-    uint8_t* dst = b.appendView(count, 12, true);
     for (size_t i = 0; i < count; ++i) {
       const float* p = &pool.positions[3 * node(i)];
       for (int a = 0; a < 3; ++a) {
         lo[a] = i ? std::min(lo[a], p[a]) : p[a];
         hi[a] = i ? std::max(hi[a], p[a]) : p[a];
       }
-      std::memcpy(dst + 12 * i, p, 12);
     }
-    at.position = b.addAccessor(int(b.views.size()) - 1, kFloat, false, "VEC3", count,
+    const int position = b.addFilledView(count, 12, true, [cloud, node](size_t first, size_t n, uint8_t* dst) {
+      for (size_t i = 0; i < n; ++i) std::memcpy(dst + 12 * i, &cloud->positions[3 * node(first + i)], 12);
+    });
+    at.position = b.addAccessor(position, kFloat, false, "VEC3", count,
                                 Json::array({num(lo[0]), num(lo[1]), num(lo[2])}),
                                 Json::array({num(hi[0]), num(hi[1]), num(hi[2])}));
-    dst = b.appendView(count, 12, true);
-    for (size_t i = 0; i < count; ++i) {
-      float n[3];
-      unitNormal(n, &pool.normals[3 * node(i)]);
-      std::memcpy(dst + 12 * i, n, 12);
-    }
-    at.normal = b.addAccessor(int(b.views.size()) - 1, kFloat, false, "VEC3", count);
-    dst = b.appendView(count, 12, true);
-    for (size_t i = 0; i < count; ++i) {
-      const float* c = &pool.colors[3 * node(i)];
-      const float clamped[3] = {clamp01(c[0]), clamp01(c[1]), clamp01(c[2])};
-      std::memcpy(dst + 12 * i, clamped, 12);
-    }
-    at.color = b.addAccessor(int(b.views.size()) - 1, kFloat, false, "VEC3", count);
-    dst = b.appendView(count, 4, true);
-    for (size_t i = 0; i < count; ++i) std::memcpy(dst + 4 * i, &pool.radii[node(i)], 4);
-    at.radius = b.addAccessor(int(b.views.size()) - 1, kFloat, false, "SCALAR", count);
+    const int normal = b.addFilledView(count, 12, true, [cloud, node](size_t first, size_t n, uint8_t* dst) {
+      for (size_t i = 0; i < n; ++i) {
+        float unit[3];
+        unitNormal(unit, &cloud->normals[3 * node(first + i)]);
+        std::memcpy(dst + 12 * i, unit, 12);
+      }
+    });
+    at.normal = b.addAccessor(normal, kFloat, false, "VEC3", count);
+    const int color = b.addFilledView(count, 12, true, [cloud, node](size_t first, size_t n, uint8_t* dst) {
+      for (size_t i = 0; i < n; ++i) {
+        const float* c = &cloud->colors[3 * node(first + i)];
+        const float clamped[3] = {clamp01(c[0]), clamp01(c[1]), clamp01(c[2])};
+        std::memcpy(dst + 12 * i, clamped, 12);
+      }
+    });
+    at.color = b.addAccessor(color, kFloat, false, "VEC3", count);
+    const int radius = b.addFilledView(count, 4, true, [cloud, node](size_t first, size_t n, uint8_t* dst) {
+      for (size_t i = 0; i < n; ++i) std::memcpy(dst + 4 * i, &cloud->radii[node(first + i)], 4);
+    });
+    at.radius = b.addAccessor(radius, kFloat, false, "SCALAR", count);
     return at;
   }
   if (!quantize) {  // lossless floats, meshopt-encoded (the hierarchy's pool of a compressed asset)
@@ -255,16 +287,13 @@ int addScalars(BinBuilder& b, const std::vector<uint32_t>& v) {
   return b.addAccessor(b.addView(v.data(), v.size(), 4, false), kUnsignedInt, false, "SCALAR", v.size());
 }
 
-}  // namespace
-
-void buildGltf(std::string& out_json, std::vector<uint8_t>& out_bin, const BakedAsset& asset,
-               const AssetWriteOptions& options, const std::string& bin_uri) {
-  BinBuilder b;
-  b.compress = options.compress;
+// The glTF document of `asset`, its buffer 0 made (or, streamed, recorded) by `b`.
+std::string buildDocument(BinBuilder& b, const BakedAsset& asset, const AssetWriteOptions& options,
+                          const std::string& bin_uri) {
   const size_t level_count = asset.levels.size();
   // The buffer's size without compression (an upper bound with it, nearly): reserved once, so
   // that appending 100+ MB does not copy it on every doubling (a tenth of a large bake's time).
-  {
+  if (!b.stream) {
     size_t level_points = 0;
     for (const BakedLevel& level : asset.levels) level_points += level.nodes.size();
     const size_t views = 5 * level_count + 10;  // each padded by at most 3 bytes
@@ -344,7 +373,7 @@ void buildGltf(std::string& out_json, std::vector<uint8_t>& out_bin, const Baked
     levels.push_back(j);
   }
   h["levels"] = levels;
-  BinBuilder::align(b.bin);
+  b.alignEnd();
 
   Json doc = Json::object();
   Json asset_info = Json::object();
@@ -371,7 +400,7 @@ void buildGltf(std::string& out_json, std::vector<uint8_t>& out_bin, const Baked
   Json buffers = Json::array();
   Json buffer0 = Json::object();
   if (!bin_uri.empty()) buffer0["uri"] = bin_uri;
-  buffer0["byteLength"] = b.bin.size();
+  buffer0["byteLength"] = b.size;
   buffers.push_back(buffer0);
   if (options.compress) {
     // The decoded layout; no data: the extension is required, so no fallback is stored.
@@ -382,7 +411,59 @@ void buildGltf(std::string& out_json, std::vector<uint8_t>& out_bin, const Baked
   }
   doc["buffers"] = buffers;
 
-  out_json = doc.dump(bin_uri.empty() ? -1 : 1, ' ', false, Json::error_handler_t::replace);
+  return doc.dump(bin_uri.empty() ? -1 : 1, ' ', false, Json::error_handler_t::replace);
+}
+
+// Buffer 0 of a streamed builder, produced view by view through a 1 MiB buffer (zeros between
+// views and up to the aligned end), as the memory builder would have filled it.
+std::function<bool(const ByteWriter&)> streamBuffer(BinBuilder&& b) {
+  return [views = std::move(b.streamed), size = b.size](const ByteWriter& write) {
+    static const uint8_t kZeros[4] = {0, 0, 0, 0};
+    std::vector<uint8_t> chunk;
+    size_t at = 0;
+    for (const StreamedView& v : views) {
+      if (v.offset > at && !write(kZeros, v.offset - at)) return false;
+      const size_t per = std::max<size_t>(1, (size_t(1) << 20) / v.stride);
+      for (size_t first = 0; first < v.count; first += per) {
+        const size_t n = std::min(per, v.count - first);
+        chunk.resize(n * v.stride);
+        v.fill(first, n, chunk.data());
+        if (!write(chunk.data(), chunk.size())) return false;
+      }
+      at = v.offset + v.count * v.stride;
+    }
+    return size <= at || write(kZeros, size - at);
+  };
+}
+
+// A GLB's header, JSON chunk and BIN chunk header, for a BIN payload of bin_bytes (a multiple
+// of 4) that follows.
+std::vector<uint8_t> glbHead(std::string json, size_t bin_bytes) {
+  json.resize((json.size() + 3) & ~size_t(3), ' ');
+  const uint32_t total = uint32_t(12 + 8 + json.size() + 8 + bin_bytes);
+  std::vector<uint8_t> head;
+  head.reserve(12 + 8 + json.size() + 8);
+  auto u32 = [&](uint32_t v) {
+    for (int i = 0; i < 4; ++i) head.push_back(uint8_t(v >> (8 * i)));
+  };
+  u32(0x46546C67u);  // "glTF"
+  u32(2);
+  u32(total);
+  u32(uint32_t(json.size()));
+  u32(0x4E4F534Au);  // "JSON"
+  head.insert(head.end(), json.begin(), json.end());
+  u32(uint32_t(bin_bytes));
+  u32(0x004E4942u);  // "BIN\0"
+  return head;
+}
+
+}  // namespace
+
+void buildGltf(std::string& out_json, std::vector<uint8_t>& out_bin, const BakedAsset& asset,
+               const AssetWriteOptions& options, const std::string& bin_uri) {
+  BinBuilder b;
+  b.compress = options.compress;
+  out_json = buildDocument(b, asset, options, bin_uri);
   out_bin = std::move(b.bin);
 }
 
@@ -394,22 +475,8 @@ void buildGlbParts(std::vector<uint8_t>& head, std::vector<uint8_t>& bin, const 
                    const AssetWriteOptions& options) {
   std::string json;
   buildGltf(json, bin, asset, options, "");
-  json.resize((json.size() + 3) & ~size_t(3), ' ');
   bin.resize((bin.size() + 3) & ~size_t(3), 0);
-  const uint32_t total = uint32_t(12 + 8 + json.size() + 8 + bin.size());
-  head.clear();
-  head.reserve(12 + 8 + json.size() + 8);
-  auto u32 = [&](uint32_t v) {
-    for (int i = 0; i < 4; ++i) head.push_back(uint8_t(v >> (8 * i)));
-  };
-  u32(0x46546C67u);  // "glTF"
-  u32(2);
-  u32(total);
-  u32(uint32_t(json.size()));
-  u32(0x4E4F534Au);  // "JSON"
-  head.insert(head.end(), json.begin(), json.end());
-  u32(uint32_t(bin.size()));
-  u32(0x004E4942u);  // "BIN\0"
+  head = glbHead(std::move(json), bin.size());
 }
 
 }  // namespace
@@ -454,35 +521,76 @@ std::string uriEncode(const std::string& name) {
 
 }  // namespace
 
-bool buildAssetFiles(std::vector<OutputFile>& out, const BakedAsset& asset, const std::string& path,
-                     const AssetWriteOptions& options, std::string& error) {
+namespace {
+
+bool assetFiles(std::vector<OutputFile>& out, const BakedAsset& asset, const std::string& path,
+                const AssetWriteOptions& options, bool stream, std::string& error) {
   out.clear();
   const std::string ext = fileExtension(path);
-  if (ext == ".glb") {
+  // A compressed buffer is built in memory: the JSON, written first, holds the encoded sizes.
+  stream = stream && !options.compress;
+  if (ext == ".glb" && stream) {
+    BinBuilder b;
+    b.stream = true;
+    std::string json = buildDocument(b, asset, options, "");
+    out.push_back({path, glbHead(std::move(json), b.alignedSize())});
+    out.back().stream_size = b.alignedSize();
+    out.back().stream = streamBuffer(std::move(b));
+  } else if (ext == ".glb") {
     out.push_back({path, {}});
     buildGlbParts(out.back().bytes, out.back().tail, asset, options);
   } else if (ext == ".gltf") {
     const std::string bin_path = stem(path) + ".bin";
+    const std::string uri = uriEncode(baseName(bin_path));
     std::string json;
-    std::vector<uint8_t> bin;
-    buildGltf(json, bin, asset, options, uriEncode(baseName(bin_path)));
+    OutputFile bin{bin_path, {}};
+    if (stream) {
+      BinBuilder b;
+      b.stream = true;
+      json = buildDocument(b, asset, options, uri);
+      bin.stream_size = b.size;
+      bin.stream = streamBuffer(std::move(b));
+    } else {
+      buildGltf(json, bin.bytes, asset, options, uri);
+    }
     json.push_back('\n');
     // The .bin first: writeFilesAtomic renames in order, so the .gltf that references it appears last.
-    out.push_back({bin_path, std::move(bin)});
+    out.push_back(std::move(bin));
     out.push_back({path, std::vector<uint8_t>(json.begin(), json.end())});
   } else if (ext == ".ply") {
     buildPlyLevelFiles(out, asset, path);
+    return true;
   } else {
     error = path + ": unsupported output format \"" + ext + "\" (use .gltf, .glb or .ply)";
+    return false;
+  }
+  // GLB stores its lengths in 32 bits (glTF 2.0, "Binary glTF Layout"): a larger one would be
+  // written with wrapped lengths, unreadable.
+  if (ext == ".glb" && out[0].size() > 0xffffffffu) {
+    error = path + ": the asset is " + std::to_string(out[0].size()) +
+            " bytes, over GLB's 4 GiB limit (write .gltf, whose .bin has no such limit)";
+    out.clear();
     return false;
   }
   return true;
 }
 
+}  // namespace
+
+bool buildAssetFiles(std::vector<OutputFile>& out, const BakedAsset& asset, const std::string& path,
+                     const AssetWriteOptions& options, std::string& error) {
+  return assetFiles(out, asset, path, options, false, error);
+}
+
+bool buildAssetFilesStreamed(std::vector<OutputFile>& out, const BakedAsset& asset, const std::string& path,
+                             const AssetWriteOptions& options, std::string& error) {
+  return assetFiles(out, asset, path, options, true, error);
+}
+
 bool writeAsset(const std::string& path, const BakedAsset& asset, const AssetWriteOptions& options,
                 std::string& error) {
   std::vector<OutputFile> files;
-  if (!buildAssetFiles(files, asset, path, options, error)) return false;
+  if (!buildAssetFilesStreamed(files, asset, path, options, error)) return false;
   return writeFilesAtomic(files, error);
 }
 

@@ -62,11 +62,30 @@ bool writeFilesAtomic(const std::vector<OutputFile>& files, std::string& error) 
       return false;
     }
     temps.push_back(temp);
-    const size_t put = (file.bytes.empty() ? 0 : std::fwrite(file.bytes.data(), 1, file.bytes.size(), f)) +
-                       (file.tail.empty() ? 0 : std::fwrite(file.tail.data(), 1, file.tail.size(), f));
-    const bool ok = put == file.size() && std::fflush(f) == 0;
-    if (std::fclose(f) != 0 || !ok) {
-      error = file.path + ": write failed (" + std::strerror(errno) + ")";
+    size_t put = (file.bytes.empty() ? 0 : std::fwrite(file.bytes.data(), 1, file.bytes.size(), f)) +
+                 (file.tail.empty() ? 0 : std::fwrite(file.tail.data(), 1, file.tail.size(), f));
+    bool streamed = true;
+    if (file.stream)
+      streamed = file.stream([&](const void* data, size_t size) {
+        const size_t n = size ? std::fwrite(data, 1, size, f) : 0;
+        put += n;
+        return n == size;
+      });
+    const bool io_ok = std::ferror(f) == 0 && std::fflush(f) == 0;
+    const int io_errno = errno;  // of the failed write or flush
+    const bool closed = std::fclose(f) == 0;
+    if (!io_ok || !closed) {
+      error = file.path + ": write failed (" + std::strerror(!io_ok ? io_errno : errno) + ")";
+      cleanup();
+      return false;
+    }
+    // A stream that fails or produces other than the bytes announced (the sizes are in the
+    // file's own header: a GLB's lengths, a .gltf's byteLength) is the writer's fault.
+    if (!streamed || put != file.size()) {
+      error = file.path + ": write failed (" +
+              (streamed ? std::to_string(put) + " bytes produced, " + std::to_string(file.size()) + " announced"
+                        : std::string("its data could not be produced")) +
+              ")";
       cleanup();
       return false;
     }

@@ -3,6 +3,7 @@
 #include <tiny_gltf.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -171,6 +172,50 @@ TEST_CASE("buildAssetFiles") {
     REQUIRE_FALSE(fas::buildAssetFiles(files, a, "model.obj", {}, error));
     REQUIRE(error.find("model.obj: ") == 0);
   }
+}
+
+TEST_CASE("buildAssetFilesStreamed") {
+  // 96,000 surfels: the finest level's attributes span several of the stream's 1 MiB pieces.
+  const fas::BakedAsset a = fas::test::makeTestAsset(320, 300, 3);
+  const std::string dir = tempDir();
+  std::string error;
+  auto written = [&](const std::string& name, bool streamed, bool compress) {
+    fas::AssetWriteOptions options;
+    options.compress = compress;
+    std::vector<fas::OutputFile> files;
+    const std::string path = dir + "/" + name;
+    REQUIRE((streamed ? fas::buildAssetFilesStreamed(files, a, path, options, error)
+                      : fas::buildAssetFiles(files, a, path, options, error)));
+    if (streamed && !compress) {  // the buffer is produced while written, never held whole
+      const fas::OutputFile& holder = files[0];
+      REQUIRE(holder.stream);
+      REQUIRE(holder.tail.empty());
+      REQUIRE(holder.stream_size > 3 * (size_t(1) << 20));
+      REQUIRE(holder.bytes.size() < size_t(1) << 16);
+    }
+    REQUIRE(fas::writeFilesAtomic(files, error));
+    std::vector<std::vector<uint8_t>> bytes;
+    for (const fas::OutputFile& f : files) {
+      bytes.emplace_back();
+      REQUIRE(fas::readFileBytes(f.path, bytes.back(), error));
+      REQUIRE(bytes.back().size() == f.size());
+      std::remove(f.path.c_str());
+    }
+    return bytes;
+  };
+  for (const bool compress : {false, true})
+    for (const char* name : {"m.gltf", "m.glb"}) {
+      INFO(name << (compress ? " compressed" : ""));
+      const auto streamed = written(name, true, compress), in_memory = written(name, false, compress);
+      REQUIRE(streamed.size() == in_memory.size());
+      for (size_t f = 0; f < streamed.size(); ++f) {
+        REQUIRE(streamed[f].size() == in_memory[f].size());
+        // The first byte that differs (as an offset, not two dumps of megabytes).
+        const auto diff = std::mismatch(streamed[f].begin(), streamed[f].end(), in_memory[f].begin());
+        REQUIRE(size_t(diff.first - streamed[f].begin()) == streamed[f].size());
+      }
+    }
+  rmdir(dir.c_str());
 }
 
 TEST_CASE("writeAsset") {

@@ -47,6 +47,45 @@ TEST_CASE("writeFilesAtomic leaves nothing behind when it cannot write") {
   REQUIRE(error.find("/nonexistent-dir/out.gltf: cannot write output") == 0);
 }
 
+TEST_CASE("writeFilesAtomic writes a streamed part after the bytes and the tail") {
+  const std::string dir = tempDir();
+  const std::string path = dir + "/s.bin";
+  std::string error;
+  fas::OutputFile f{path, {1, 2}, {3}};
+  f.stream_size = 5;
+  auto pieces = [](const fas::ByteWriter& write) {
+    const uint8_t a[] = {4, 5}, b[] = {6, 7, 8};
+    return write(a, 2) && write(b, 0) && write(b, 3);
+  };
+  std::vector<uint8_t> bytes;
+  SECTION("in as many pieces as the stream writes") {
+    f.stream = pieces;
+    REQUIRE(f.size() == 8);
+    REQUIRE(fas::writeFilesAtomic({f}, error));
+    REQUIRE(fas::readFileBytes(path, bytes, error));
+    REQUIRE(bytes == std::vector<uint8_t>{1, 2, 3, 4, 5, 6, 7, 8});
+    std::remove(path.c_str());
+  }
+  SECTION("a stream that produces other than the announced size fails and leaves nothing") {
+    f.stream = pieces;
+    f.stream_size = 6;
+    REQUIRE_FALSE(fas::writeFilesAtomic({f}, error));
+    REQUIRE(error == path + ": write failed (8 bytes produced, 9 announced)");
+    REQUIRE_FALSE(fas::readFileBytes(path, bytes, error));
+  }
+  SECTION("a stream that fails fails the write and leaves nothing") {
+    f.stream = [](const fas::ByteWriter& write) {
+      const uint8_t a[] = {4, 5};
+      return write(a, 2) && false;
+    };
+    f.stream_size = 2;
+    REQUIRE_FALSE(fas::writeFilesAtomic({f}, error));
+    REQUIRE(error == path + ": write failed (its data could not be produced)");
+    REQUIRE_FALSE(fas::readFileBytes(path, bytes, error));
+  }
+  rmdir(dir.c_str());
+}
+
 TEST_CASE("fileExtension is lower case and ignores dots in folders") {
   REQUIRE(fas::fileExtension("a/b.PLY") == ".ply");
   REQUIRE(fas::fileExtension("a.d/b") == "");

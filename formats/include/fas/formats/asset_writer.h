@@ -38,7 +38,15 @@ void writeGlbToMemory(std::vector<uint8_t>& out, const BakedAsset& asset, const 
 bool buildAssetFiles(std::vector<OutputFile>& out, const BakedAsset& asset, const std::string& path,
                      const AssetWriteOptions& options, std::string& error);
 
-// buildAssetFiles + writeFilesAtomic: all files appear, or none (no partial output).
+// As buildAssetFiles, with the same bytes, except that the buffer of an uncompressed .gltf or
+// .glb is not built in memory: the file's `stream` produces it from `asset` while
+// writeFilesAtomic writes it, so `asset` must outlive that call. The writer's peak memory is
+// then the asset alone (fas-bake on Igea: peak RSS 421 -> 281 MiB, docs/cli.md "Memory").
+// A .glb over 4 GiB (GLB's 32-bit lengths) is refused with an error, in both functions.
+bool buildAssetFilesStreamed(std::vector<OutputFile>& out, const BakedAsset& asset, const std::string& path,
+                             const AssetWriteOptions& options, std::string& error);
+
+// buildAssetFilesStreamed + writeFilesAtomic: all files appear, or none (no partial output).
 bool writeAsset(const std::string& path, const BakedAsset& asset, const AssetWriteOptions& options,
                 std::string& error);
 

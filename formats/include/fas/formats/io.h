@@ -2,7 +2,9 @@
 // File helpers shared by every reader and writer in formats/. Errors come back as one line,
 // "<path>: <problem>", never as exceptions.
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,9 @@ namespace fas {
 // unreadable one. An empty file is read as zero bytes (the caller decides if that is an error).
 bool readFileBytes(const std::string& path, std::vector<uint8_t>& out, std::string& error);
 
+// Where a streamed part of an output file goes: writes `size` bytes, false when that failed.
+using ByteWriter = std::function<bool(const void* data, size_t size)>;
+
 // One file of a multi-file output (a .gltf and its .bin).
 struct OutputFile {
   std::string path;
@@ -19,7 +24,13 @@ struct OutputFile {
   // Written after `bytes`: a large buffer (a GLB's BIN chunk) follows its header without
   // being copied behind it first.
   std::vector<uint8_t> tail = {};
-  size_t size() const { return bytes.size() + tail.size(); }
+  // Written after `tail`, when set: `stream_size` bytes that `stream` produces while the file
+  // is written, in as many calls of the writer as it likes (false: it failed or the writer
+  // did), so that a large buffer never exists whole in memory. What it reads must outlive
+  // the write.
+  std::function<bool(const ByteWriter& write)> stream = {};
+  size_t stream_size = 0;
+  size_t size() const { return bytes.size() + tail.size() + stream_size; }
 };
 
 // Writes every file to a temporary name beside its target, then renames them all into place,
