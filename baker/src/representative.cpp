@@ -239,21 +239,33 @@ void visibilityColor(float out_rgb[3], RepresentativeInfo* info, const SurfelArr
   for (int a = 0; a < 3; ++a) out_rgb[a] = static_cast<float>(acc[a] / hits);
 }
 
-void computeRepresentative(float out_p[3], float out_n[3], float* out_r, float out_c[3], RepresentativeInfo* info,
-                           const SurfelArrays& s, const uint32_t* members, size_t count,
-                           const RepresentativeOptions& options, uint64_t collapse_id) {
+void representativeGeometry(float out_p[3], float out_n[3], float* out_r, RepresentativeInfo* info,
+                            const SurfelArrays& s, const uint32_t* members, size_t count,
+                            const RepresentativeOptions& options) {
   float c[3];
   const bool ok = fitPlane(c, out_n, s, members, count);
   if (info && !ok) info->degenerate_fit = true;
   representativePosition(out_p, s, members, count, c, out_n);
   *out_r = representativeRadius(s, members, count, out_p, out_n, options.literal_radius);
+}
+
+void representativeColor(float out_c[3], RepresentativeInfo* info, const SurfelArrays& s, const uint32_t* members,
+                         size_t count, const float p[3], const float n[3], float r,
+                         const RepresentativeOptions& options, uint64_t collapse_id) {
   if (options.visibility_color) {
     uint64_t seed_state = options.seed ^ (collapse_id * 0xd1b54a32d192ed03ull);
     const uint64_t sample_seed = splitMix64(seed_state);
-    visibilityColor(out_c, info, s, members, count, out_p, out_n, *out_r, sample_seed);
+    visibilityColor(out_c, info, s, members, count, p, n, r, sample_seed);
   } else {
     meanColor(out_c, s, members, count);
   }
+}
+
+void computeRepresentative(float out_p[3], float out_n[3], float* out_r, float out_c[3], RepresentativeInfo* info,
+                           const SurfelArrays& s, const uint32_t* members, size_t count,
+                           const RepresentativeOptions& options, uint64_t collapse_id) {
+  representativeGeometry(out_p, out_n, out_r, info, s, members, count, options);
+  representativeColor(out_c, info, s, members, count, out_p, out_n, *out_r, options, collapse_id);
 }
 
 float diskToDiskDistanceBound(const float q_in[3], const float m_in[3], float rho, const float p_in[3],

@@ -340,12 +340,14 @@ RepresentativeOptions Simplifier::representativeOptions() const {
 
 int Simplifier::exceedsGuard(uint32_t i) {
   // The representative collapse(i) would make now (same members, same step: the same bits),
-  // kept for it when the guard lets it through.
+  // kept for it when the guard lets it through. Its color only then: a deferred neighborhood
+  // is judged again when it comes back, and most pops of a noisy scan are deferrals (the
+  // office scan: 176,087 for 11,986 collapses, whose Eq. 9 samples were half the bake).
   gatherLive(members_, i);
   Pending& r = pending_;
   r.info = RepresentativeInfo{};
-  computeRepresentative(r.p, r.nrm, &r.r, r.c, &r.info, arrays(), members_.data(), members_.size(),
-                        representativeOptions(), out_.nodeCount() - n0_ + 1);
+  const RepresentativeOptions options = representativeOptions();
+  representativeGeometry(r.p, r.nrm, &r.r, &r.info, arrays(), members_.data(), members_.size(), options);
   r.cone = coneOf(r.nrm);
   const double rms = std::sqrt(live_area_ / live_count_);
   int exceeds = 0;
@@ -355,6 +357,9 @@ int Simplifier::exceedsGuard(uint32_t i) {
   }
   if (!exceeds && size_guard_ > 0.f && double(r.r) > size_guard_ * rms) exceeds = 2;
   r.node = exceeds ? kNone : i;
+  if (!exceeds)
+    representativeColor(r.c, &r.info, arrays(), members_.data(), members_.size(), r.p, r.nrm, r.r, options,
+                        out_.nodeCount() - n0_ + 1);
   return exceeds;
 }
 

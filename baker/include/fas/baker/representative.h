@@ -68,7 +68,20 @@ void visibilityColor(float out_rgb[3], RepresentativeInfo* info, const SurfelArr
 // Area-weighted mean color (the Eq. 9 fallback), linear RGB.
 void meanColor(float out_rgb[3], const SurfelArrays& s, const uint32_t* members, size_t count);
 
-// The full representative of `members`: writes position, normal, radius, color.
+// The geometry of the representative (plane fit, Eq. 7, Eq. 8): what the simplifier's guards
+// judge before a collapse, so that a deferred one costs no color samples.
+void representativeGeometry(float out_p[3], float out_n[3], float* out_r, RepresentativeInfo* info,
+                            const SurfelArrays& s, const uint32_t* members, size_t count,
+                            const RepresentativeOptions& options);
+
+// The color of the representative with that geometry: Eq. 9 seeded by options.seed and
+// collapse_id, or the mean color.
+void representativeColor(float out_c[3], RepresentativeInfo* info, const SurfelArrays& s, const uint32_t* members,
+                         size_t count, const float p[3], const float n[3], float r,
+                         const RepresentativeOptions& options, uint64_t collapse_id);
+
+// The full representative of `members` (representativeGeometry, then representativeColor):
+// writes position, normal, radius, color.
 void computeRepresentative(float out_p[3], float out_n[3], float* out_r, float out_c[3], RepresentativeInfo* info,
                            const SurfelArrays& s, const uint32_t* members, size_t count,
                            const RepresentativeOptions& options, uint64_t collapse_id);
