@@ -3,13 +3,13 @@
 // A bake allocates a few large arrays (neighbor lists, the hierarchy, the asset's buffer) and
 // touches each page of them once. On 4 KiB pages that is one page fault per 4 KiB: on a
 // virtual machine a 1M-surfel bake spent a fifth of its time in the kernel, zero-filling and
-// mapping pages. Blocks of 8 MiB and more are advised to use 2 MiB pages (madvise
-// MADV_HUGEPAGE; the kernel's transparent huge pages in "madvise" or "always" mode), as
-// glibc's own malloc.hugetlb tunable would do. FAS_HUGE_PAGES=0 in the environment turns it
+// mapping pages. Blocks of 2 MiB and more are aligned to 2 MiB and advised to use huge pages
+// (madvise MADV_HUGEPAGE; the kernel's transparent huge pages in "madvise" or "always" mode),
+// much as glibc's malloc.hugetlb tunable would do. FAS_HUGE_PAGES=0 in the environment turns it
 // off. The libraries leave the allocator alone: an engine's tool decides for its own process.
 //
-// Only operator new is replaced; it allocates with malloc, as the default one does, so the
-// default operator delete (free) matches it. Off under the sanitizers, which bring their own.
+// Only operator new is replaced; it allocates with malloc or posix_memalign, both released by
+// free, so the default operator delete matches it. Off under the sanitizers, which bring their own.
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define FAS_HUGE_PAGES 0
@@ -33,7 +33,7 @@
 namespace {
 
 constexpr std::size_t kHugePage = std::size_t(2) << 20;
-// Smaller blocks seldom contain a whole aligned huge page, and are reused from the heap.
+// Smaller blocks cannot hold a huge page; they stay malloc's, mostly reused from its heap.
 constexpr std::size_t kAdviseFrom = kHugePage;
 
 bool enabled() {
