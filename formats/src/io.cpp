@@ -65,12 +65,19 @@ bool writeFilesAtomic(const std::vector<OutputFile>& files, std::string& error) 
     size_t put = (file.bytes.empty() ? 0 : std::fwrite(file.bytes.data(), 1, file.bytes.size(), f)) +
                  (file.tail.empty() ? 0 : std::fwrite(file.tail.data(), 1, file.tail.size(), f));
     bool streamed = true;
-    if (file.stream)
-      streamed = file.stream([&](const void* data, size_t size) {
-        const size_t n = size ? std::fwrite(data, 1, size, f) : 0;
-        put += n;
-        return n == size;
-      });
+    if (file.stream) {
+      try {
+        streamed = file.stream([&](const void* data, size_t size) {
+          const size_t n = size ? std::fwrite(data, 1, size, f) : 0;
+          put += n;
+          return n == size;
+        });
+      } catch (...) {  // out of memory while producing it: no temporary file stays behind
+        std::fclose(f);
+        cleanup();
+        throw;
+      }
+    }
     const bool io_ok = std::ferror(f) == 0 && std::fflush(f) == 0;
     const int io_errno = errno;  // of the failed write or flush
     const bool closed = std::fclose(f) == 0;

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <new>
 #include <string>
 
 #include "fas/formats/io.h"
@@ -83,7 +84,16 @@ TEST_CASE("writeFilesAtomic writes a streamed part after the bytes and the tail"
     REQUIRE(error == path + ": write failed (its data could not be produced)");
     REQUIRE_FALSE(fas::readFileBytes(path, bytes, error));
   }
-  rmdir(dir.c_str());
+  SECTION("a stream that throws leaves no file, not even a temporary one") {
+    f.stream = [](const fas::ByteWriter& write) -> bool {
+      const uint8_t a[] = {4, 5};
+      write(a, 2);
+      throw std::bad_alloc();
+    };
+    REQUIRE_THROWS_AS(fas::writeFilesAtomic({f}, error), std::bad_alloc);
+  }
+  // Every section leaves the folder empty: rmdir fails on anything left, temporary files too.
+  REQUIRE(rmdir(dir.c_str()) == 0);
 }
 
 TEST_CASE("fileExtension is lower case and ignores dots in folders") {
