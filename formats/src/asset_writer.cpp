@@ -90,11 +90,15 @@ struct BinBuilder {
     return int(views.size()) - 1;
   }
 
-  // Uncompressed only: a view of `count` elements of `stride` bytes that `fill` writes, at
-  // once into `bin`, or when streamed while the file is written (so large attributes are
-  // written once, never built in a temporary array and copied).
+  // A view of `count` elements of `stride` bytes that `fill` writes: at once into `bin`, or
+  // when streamed while the file is written, so that large attributes are written once and
+  // never built in a temporary array and copied; compressed, into a temporary to encode.
   int addFilledView(size_t count, size_t stride, bool vertex, FillView fill) {
-    assert(!compress);
+    if (compress) {
+      std::vector<uint8_t> raw(count * stride);
+      fill(0, count, raw.data());
+      return addView(raw.data(), count, stride, vertex);
+    }
     alignEnd();
     Json view = Json::object();
     view["buffer"] = 0;
@@ -185,8 +189,9 @@ Attributes addPoints(BinBuilder& b, const SurfelCloud& pool, const uint32_t* nod
     assert(!nodes || nodes[i] < cloud->size());
     return nodes ? nodes[i] : i;
   };
-  if (!quantize && !b.compress) {
-    // Each attribute filled in place (or while streamed), one pass over the nodes each.
+  if (!quantize) {
+    // Lossless floats. Each attribute filled in place (while streamed, or into a temporary to
+    // encode when compressed), one pass over the nodes each.
     float lo[3] = {0.f, 0.f, 0.f}, hi[3] = {0.f, 0.f, 0.f};
     for (size_t i = 0; i < count; ++i) {
       const float* p = &pool.positions[3 * node(i)];
@@ -221,28 +226,6 @@ Attributes addPoints(BinBuilder& b, const SurfelCloud& pool, const uint32_t* nod
       for (size_t i = 0; i < n; ++i) std::memcpy(dst + 4 * i, &cloud->radii[node(first + i)], 4);
     });
     at.radius = b.addAccessor(radius, kFloat, false, "SCALAR", count);
-    return at;
-  }
-  if (!quantize) {  // lossless floats, meshopt-encoded (the hierarchy's pool of a compressed asset)
-    std::vector<float> pos(3 * count), nrm(3 * count), col(3 * count), rad(count);
-    float lo[3] = {0.f, 0.f, 0.f}, hi[3] = {0.f, 0.f, 0.f};
-    for (size_t i = 0; i < count; ++i) {
-      const size_t s = node(i);
-      for (int a = 0; a < 3; ++a) {
-        pos[3 * i + a] = pool.positions[3 * s + a];
-        col[3 * i + a] = clamp01(pool.colors[3 * s + a]);
-        lo[a] = i ? std::min(lo[a], pos[3 * i + a]) : pos[3 * i + a];
-        hi[a] = i ? std::max(hi[a], pos[3 * i + a]) : pos[3 * i + a];
-      }
-      unitNormal(&nrm[3 * i], &pool.normals[3 * s]);
-      rad[i] = pool.radii[s];
-    }
-    at.position = b.addAccessor(b.addView(pos.data(), count, 12, true), kFloat, false, "VEC3", count,
-                                Json::array({num(lo[0]), num(lo[1]), num(lo[2])}),
-                                Json::array({num(hi[0]), num(hi[1]), num(hi[2])}));
-    at.normal = b.addAccessor(b.addView(nrm.data(), count, 12, true), kFloat, false, "VEC3", count);
-    at.color = b.addAccessor(b.addView(col.data(), count, 12, true), kFloat, false, "VEC3", count);
-    at.radius = b.addAccessor(b.addView(rad.data(), count, 4, true), kFloat, false, "SCALAR", count);
     return at;
   }
   std::vector<int16_t> pos(4 * count, 0);
