@@ -28,7 +28,10 @@ const char* bakeUsage() {
          "                     only when nothing else is left, 0 = off as in the paper (default 4)\n"
          "  --guard-release F  let a merge the coverage guard held back go ahead once its disk is at\n"
          "                     most F times the rms radius of the current surfels, 0..16, 0 = off\n"
-         "                     (default 0); 0.5: lower geometric error at low levels (docs)\n"
+         "                     (default 0.5): the low levels do not run away (docs)\n"
+         "  --guard-release-below R\n"
+         "                     ... but only once fewer than R times the input's surfels are left,\n"
+         "                     (0, 1] (default 0.1: levels from 10% up are as with 0)\n"
          "  --seed S           seed of the random choices, an unsigned integer (default 1)\n"
          "  --threads T        worker threads, 0 = all cores (default 0); output does not depend on it\n"
          "  --compress         EXT_meshopt_compression + KHR_mesh_quantization (glTF outputs)\n"
@@ -131,6 +134,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
     }
     const bool takes_value = name == "--levels" || name == "--ratios" || name == "--alpha" || name == "--order" ||
                              name == "--coverage-guard" || name == "--size-guard" || name == "--guard-release" ||
+                             name == "--guard-release-below" ||
                              name == "--seed" || name == "--threads" || name == "--texture" || name == "--report";
     const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
                          name == "--info" || name == "-h" || name == "--help" || name == "--version";
@@ -182,6 +186,11 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       if (!parseDouble(value, v) || v < 0.0 || v > 16.0)
         return fail("--guard-release: expected a factor from 0 (off) to 16, got " + quoted(value));
       a.config.simplify.guard_release = float(v);
+    } else if (name == "--guard-release-below") {
+      double v = 0;
+      if (!parseDouble(value, v) || !(v > 0.0 && v <= 1.0))
+        return fail("--guard-release-below: expected a fraction of the input count in (0, 1], got " + quoted(value));
+      a.config.simplify.guard_release_below = float(v);
     } else if (name == "--order") {
       if (value == "fas") a.config.simplify.order = CollapseOrder::Cost;
       else if (value == "random") a.config.simplify.order = CollapseOrder::Random;

@@ -104,6 +104,7 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   o["coverage_guard_deg"] = c.simplify.coverage_guard_deg;
   o["size_guard"] = c.simplify.size_guard;
   o["guard_release"] = c.simplify.guard_release;
+  o["guard_release_below"] = c.simplify.guard_release_below;
   o["threads"] = c.threads;
   o["compress"] = c.compress;
   o["error_tolerance_px"] = c.levels.error_tolerance_px;

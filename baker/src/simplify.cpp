@@ -132,7 +132,7 @@ class Simplifier {
   // `radius` go ahead, with `rms` the rms radius of the live surfels. The same expression
   // decides in exceedsGuard and releaseDeferred, so a released neighborhood passes the test.
   bool releasable(float radius, double rms) const {
-    return guard_release_ > 0.f && !(double(radius) > guard_release_ * rms);
+    return guard_release_ > 0.f && live_count_ <= release_below_ && !(double(radius) > guard_release_ * rms);
   }
   RepresentativeOptions representativeOptions() const;
   float coneOf(const float* normal) const;
@@ -169,6 +169,7 @@ class Simplifier {
   double live_area_ = 0.0;    // sum of r^2 over the live surfels, for the size guard
   double live_count_ = 0.0;   // number of live surfels
   float guard_release_ = 0.f; // guard_release (0: off)
+  double release_below_ = 0.0; // guard_release_below times the input count
   // Coverage-guard deferrals that guard_release may end, as a heap: the representative's
   // radius, smallest first (ties by node). An entry whose node is no longer deferred is
   // dropped; one whose node was deferred again since only ends that deferral early, and the
@@ -604,6 +605,7 @@ void Simplifier::run() {
   guard_cone_ = cfg_.coverage_guard_deg > 0.f ? cfg_.coverage_guard_deg * float(std::numbers::pi / 180.0) : INFINITY;
   size_guard_ = cfg_.size_guard > 0.f ? cfg_.size_guard : 0.f;
   guard_release_ = cfg_.guard_release > 0.f && cfg_.coverage_guard_deg > 0.f ? cfg_.guard_release : 0.f;
+  release_below_ = double(cfg_.guard_release_below) * double(n0_);
   live_count_ = double(n0_);
   live_area_ = 0.0;
   for (size_t k = 0; k < input.size(); ++k) live_area_ += double(input.radii[k]) * input.radii[k];

@@ -233,7 +233,9 @@ TEST_CASE("simplify", "[simplify]") {
       std::copy(m, m + 3, n);
     }
     SimplifyConfig held = cfgWith(CollapseOrder::Cost), released = held;
+    held.guard_release = 0.f;
     released.guard_release = 1.f;
+    released.guard_release_below = 1.f;  // from the first collapse
     SimplifyStats st_held, st_released;
     const SurfelHierarchy h_held = run(s, held, &st_held), h_released = run(s, released, &st_released);
     REQUIRE(st_held.guard_releases == 0);
@@ -256,14 +258,47 @@ TEST_CASE("simplify", "[simplify]") {
       INFO("ratio " << ratio << ": geo rms held " << e_held.geo_rms << ", released " << e_released.geo_rms);
       REQUIRE(e_released.geo_rms < 0.95 * e_held.geo_rms);
     }
-    REQUIRE(defaultSimplifyConfig().guard_release == 0.f);
+    // Started later, the release leaves the sequence as it was until the live count falls to
+    // the start, and still acts after it. From the first collapse it changes the sequence at
+    // 29% of the input (measured), so a start at 20% is a real restriction.
+    auto sameCollapses = [](const SurfelHierarchy& a, const SurfelHierarchy& b, size_t count) {
+      if (a.collapseCount() < count || b.collapseCount() < count) return false;
+      for (size_t k = 0; k < count; ++k) {
+        const uint32_t node = uint32_t(a.leaf_count + k);
+        if (a.childCount(node) != b.childCount(node) ||
+            !std::equal(a.children.begin() + a.child_offset[node], a.children.begin() + a.child_offset[node + 1],
+                        b.children.begin() + b.child_offset[node]))
+          return false;
+      }
+      return true;
+    };
+    SimplifyConfig late = released;
+    late.guard_release_below = 0.2f;
+    SimplifyStats st_late;
+    const SurfelHierarchy h_late = run(s, late, &st_late);
+    REQUIRE(st_late.guard_releases > 0);
+    const size_t before = collapsesForCount(h_held, size_t(0.2 * double(h_held.leaf_count)));
+    REQUIRE_FALSE(sameCollapses(h_released, h_held, before));
+    REQUIRE(sameCollapses(h_late, h_held, before));
+    REQUIRE_FALSE(bitIdentical(h_late, h_held));
+    // Measured: geo rms at 5% 23% lower (at 10% and 2% within 0.5%).
+    SurfelSetError e_held, e_late;
+    MetricsOptions mo;
+    mo.threads = 1;
+    compareSurfelSets(e_held, s, levelCloud(h_held, 0.05), mo);
+    compareSurfelSets(e_late, s, levelCloud(h_late, 0.05), mo);
+    CAPTURE(e_held.geo_rms, e_late.geo_rms);
+    REQUIRE(e_late.geo_rms < 0.9 * e_held.geo_rms);
+    REQUIRE(defaultSimplifyConfig().guard_release == 0.5f);
+    REQUIRE(defaultSimplifyConfig().guard_release_below == 0.1f);
     REQUIRE(literalSimplifyConfig().guard_release == 0.f);
   }
   SECTION("two runs give bit-identical hierarchies, for any thread count") {
     const SurfelCloud s = stripedCube();
-    for (const float release : {0.f, 1.f}) {  // the guard release's queue too
+    for (const float release : {0.f, 0.5f, 1.f}) {  // the guard release's queue too
       SimplifyConfig c = cfgWith(CollapseOrder::Cost);
       c.guard_release = release;
+      if (release == 1.f) c.guard_release_below = 1.f;
       const SurfelHierarchy a = run(s, c), b = run(s, c);
       c.threads = 2;
       const SurfelHierarchy t2 = run(s, c);
@@ -336,6 +371,9 @@ TEST_CASE("simplify: the size guard stops the disk runaway on real models", "[si
     surfelize(cloud, report, model, SurfelizeOptions());
     SimplifyConfig on = cfgWith(CollapseOrder::Cost), off = on;
     on.alpha = off.alpha = c.alpha;
+    // The guard alone: the guard release (on by default, below 10%) ends the Duck's runaway by
+    // itself, and then the two are equal there.
+    on.guard_release = off.guard_release = 0.f;
     off.size_guard = 0.f;
     SimplifyStats st_on;
     const SurfelHierarchy h_on = run(cloud, on, &st_on), h_off = run(cloud, off);
@@ -357,7 +395,8 @@ TEST_CASE("simplify: the guard release keeps the Duck's 5% level from running aw
   // it stays at full resolution while the body is merged into large disks (at 5%, geo rms
   // 3.4 times the 10% level's). With guard_release 0.5 the head merges once the body's disks
   // have grown to twice its own (measured: 5% geo rms 2.60e-3 -> 1.02e-3, 20% and 10% 6% and
-  // 12% lower, coverage >= 0.9956 down to 1%).
+  // 12% lower, coverage >= 0.9956 down to 1%). The default starts it below 10% of the input:
+  // the 20% and 10% levels are the held ones, the 5% level still gets the fix (1.05e-3).
   FAS_REQUIRE_DATA("duck/Duck.glb");
   InputModel model;
   ReadReport read;
@@ -366,19 +405,30 @@ TEST_CASE("simplify: the guard release keeps the Duck's 5% level from running aw
   SurfelCloud cloud;
   SurfelizeReport report;
   surfelize(cloud, report, model, SurfelizeOptions());
-  SimplifyConfig held = cfgWith(CollapseOrder::Cost), released = held;
-  released.guard_release = 0.5f;
-  SimplifyStats st_released;
+  const SimplifyConfig fallback = cfgWith(CollapseOrder::Cost);
+  SimplifyConfig held = fallback, released = fallback;
+  held.guard_release = 0.f;
+  released.guard_release_below = 1.f;
+  SimplifyStats st_released, st_default;
   const SurfelHierarchy h_held = run(cloud, held), h_released = run(cloud, released, &st_released);
+  const SurfelHierarchy h_default = run(cloud, fallback, &st_default);
   REQUIRE(st_released.guard_releases > 0);
+  REQUIRE(st_default.guard_releases > 0);
   MetricsOptions mo;
   mo.threads = 1;
   for (const double ratio : {0.2, 0.1, 0.05, 0.02, 0.01}) {
-    SurfelSetError e_held, e_released;
+    SurfelSetError e_held, e_released, e_default;
     compareSurfelSets(e_held, cloud, levelCloud(h_held, ratio), mo);
     compareSurfelSets(e_released, cloud, levelCloud(h_released, ratio), mo);
-    CAPTURE(ratio, e_held.geo_rms, e_released.geo_rms, e_released.coverage);
+    compareSurfelSets(e_default, cloud, levelCloud(h_default, ratio), mo);
+    CAPTURE(ratio, e_held.geo_rms, e_released.geo_rms, e_default.geo_rms, e_released.coverage, e_default.coverage);
     REQUIRE(e_released.coverage >= 0.995);
+    REQUIRE(e_default.coverage >= 0.995);
     if (ratio >= 0.05) REQUIRE(e_released.geo_rms < (ratio == 0.05 ? 0.6 : 1.0) * e_held.geo_rms);
+    if (ratio >= 0.1) {  // the default's finer levels are the held ones
+      REQUIRE(e_default.geo_rms == e_held.geo_rms);
+      REQUIRE(e_default.color_rmse == e_held.color_rmse);
+    }
+    if (ratio == 0.05) REQUIRE(e_default.geo_rms < 0.6 * e_held.geo_rms);
   }
 }

@@ -254,7 +254,8 @@ TEST_CASE("fas-bake bakes real models") {
     REQUIRE(j["peak_memory_bytes"].get<uint64_t>() > 0);
     REQUIRE(j["options"]["coverage_guard_deg"] == 60.0);
     REQUIRE(j["options"]["size_guard"] == 4.0);
-    REQUIRE(j["options"]["guard_release"] == 0.0);
+    REQUIRE(j["options"]["guard_release"] == 0.5);
+    REQUIRE(j["options"]["guard_release_below"] == Approx(0.1));
     uint64_t total = 0;
     for (const auto& f : j["output"]["files"]) {
       struct stat st;

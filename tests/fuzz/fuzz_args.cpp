@@ -78,6 +78,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!(size_guard == 0.f || (size_guard >= 1.f && size_guard <= 1e6f))) broken("size guard neither 0 nor in [1, 1e6]");
   const float release = a.config.simplify.guard_release;
   if (!(release >= 0.f && release <= 16.f)) broken("guard release outside [0, 16]");
+  const float release_below = a.config.simplify.guard_release_below;
+  if (!(release_below > 0.f && release_below <= 1.f)) broken("guard release start outside (0, 1]");
   if (!(a.config.levels.error_tolerance_px > 0) || !(a.config.levels.reference_viewport_px > 0))
     broken("level settings not > 0");
   if (fas::cli::bakeUsage() == nullptr) broken("no usage text");

@@ -67,9 +67,14 @@ struct SimplifyConfig {
   // release"): a neighborhood the coverage guard put back goes ahead again, at its cost, once
   // its representative's radius is at most this many times the rms radius of the live surfels,
   // so that a region of creases waits only until the surfels around it have grown past its
-  // disk instead of until nothing else is left. 0 = off (default and Literal: the deferral
-  // lasts until nothing else is left or the neighborhood's list changes).
-  float guard_release = 0.f;
+  // disk instead of until nothing else is left. 0 = off (Literal: the deferral lasts until
+  // nothing else is left or the neighborhood's list changes).
+  float guard_release = 0.5f;
+  // [Limit] (0, 1], a fraction of the input count. The guard release acts only once the live
+  // surfels are at most this many: finer levels keep the coverage guard's full deferral (it
+  // keeps creases and the color edges along them), coarser ones stop running away (the Duck's
+  // 5% level: 2.5x less geometric error). 1: from the first collapse.
+  float guard_release_below = 0.1f;
   // [Limit] bool. true (default): representative color by Eq. 9; false: area-weighted mean.
   bool visibility_color = true;
   // [Limit] >= 0. Worker threads for the neighbor search and the initial costs; 0 = hardware
