@@ -405,13 +405,13 @@ TEST_CASE("simplify: the guard release keeps the Duck's 5% level from running aw
   SurfelCloud cloud;
   SurfelizeReport report;
   surfelize(cloud, report, model, SurfelizeOptions());
-  const SimplifyConfig fallback = cfgWith(CollapseOrder::Cost);
-  SimplifyConfig held = fallback, released = fallback;
+  const SimplifyConfig defaults = cfgWith(CollapseOrder::Cost);
+  SimplifyConfig held = defaults, released = defaults;
   held.guard_release = 0.f;
   released.guard_release_below = 1.f;
   SimplifyStats st_released, st_default;
   const SurfelHierarchy h_held = run(cloud, held), h_released = run(cloud, released, &st_released);
-  const SurfelHierarchy h_default = run(cloud, fallback, &st_default);
+  const SurfelHierarchy h_default = run(cloud, defaults, &st_default);
   REQUIRE(st_released.guard_releases > 0);
   REQUIRE(st_default.guard_releases > 0);
   MetricsOptions mo;
