@@ -155,6 +155,57 @@ FAS_RT_INLINE Nodes16 evaluate16(const Constants512& k, const HierarchyView& v, 
   return n;
 }
 
+// Two runs of at most eight nodes each as one chunk: lanes 0-7 from [a, a + la), lanes 8-15
+// from [b, b + lb) (both at least eight nodes before the arrays' end), `inside` the lanes of a
+// run inside the frustum. The tests are evaluate16's, lane by lane, so the chunk decides what
+// the two runs would decide one after the other, and its lanes are in index order.
+template <bool kCull>
+FAS_RT_INLINE Nodes16 evaluatePair16(const Constants512& k, const HierarchyView& v, uint32_t a, uint32_t la,
+                                     uint32_t b, uint32_t lb, __mmask16 inside) {
+  Nodes16 n;
+  const __mmask16 valid = __mmask16(((1u << la) - 1u) | (((1u << lb) - 1u) << 8));
+  n.e = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_loadu_ps(v.error + a)), _mm256_loadu_ps(v.error + b), 1);
+  n.cc = _mm512_inserti64x4(_mm512_castsi256_si512(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(v.child_count + a))),
+                            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(v.child_count + b)), 1);
+  n.fc = _mm512_inserti64x4(_mm512_castsi256_si512(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(v.first_child + a))),
+                            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(v.first_child + b)), 1);
+  const float* pa = v.bounds + 4 * size_t(a);
+  const float* pb = v.bounds + 4 * size_t(b);
+  const __m512 b0 = _mm512_loadu_ps(pa), b1 = _mm512_loadu_ps(pa + 16);
+  const __m512 b2 = _mm512_loadu_ps(pb), b3 = _mm512_loadu_ps(pb + 16);
+  const __m512 xy01 = _mm512_permutex2var_ps(b0, k.pick_xy, b1), zr01 = _mm512_permutex2var_ps(b0, k.pick_zr, b1);
+  const __m512 xy23 = _mm512_permutex2var_ps(b2, k.pick_xy, b3), zr23 = _mm512_permutex2var_ps(b2, k.pick_zr, b3);
+  const __m512 x = _mm512_permutex2var_ps(xy01, k.low_halves, xy23);
+  const __m512 y = _mm512_permutex2var_ps(xy01, k.high_halves, xy23);
+  const __m512 z = _mm512_permutex2var_ps(zr01, k.low_halves, zr23);
+  n.r = _mm512_permutex2var_ps(zr01, k.high_halves, zr23);
+
+  const __m512 q = _mm512_mul_ps(n.e, k.s_over_tau);
+  const __m512 dx = _mm512_sub_ps(x, k.ex), dy = _mm512_sub_ps(y, k.ey), dz = _mm512_sub_ps(z, k.ez);
+  n.d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
+  const __m512 kr = _mm512_add_ps(q, n.r);
+  const __mmask16 refine = _mm512_cmp_ps_mask(n.e, k.zero, _CMP_GT_OQ) &
+                           _mm512_cmp_ps_mask(q, k.min_distance, _CMP_GT_OQ) &
+                           _mm512_cmp_ps_mask(n.d2, _mm512_mul_ps(kr, kr), _CMP_LT_OQ) & _mm512_test_epi32_mask(n.cc, n.cc);
+  n.keep = valid;
+  n.inside = inside;
+  if (kCull && inside != 0xffff) {  // the lanes of a run inside the frustum skip the planes
+    const __m512 neg_r = _mm512_xor_ps(n.r, _mm512_set1_ps(-0.f));
+    __mmask16 culled = 0, partial = 0;
+    for (int j = 0; j < 6; ++j) {
+      const __m512* q4 = k.plane + 4 * j;
+      const __m512 dist = _mm512_add_ps(
+          _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(q4[0], x), _mm512_mul_ps(q4[1], y)), _mm512_mul_ps(q4[2], z)), q4[3]);
+      culled |= _mm512_cmp_ps_mask(dist, neg_r, _CMP_LT_OQ);
+      partial |= _mm512_cmp_ps_mask(dist, n.r, _CMP_LT_OQ);
+    }
+    n.keep = __mmask16(valid & ~(culled & ~inside));
+    n.inside = __mmask16(inside | ~partial);
+  }
+  n.refine = __mmask16(refine & n.keep);
+  return n;
+}
+
 // Child ranges of the `refined` nodes, in index order, with their inside flag. Whole vectors:
 // the level lists keep kListSlack (16) ranges of room.
 FAS_RT_INLINE void appendChildren16(const Constants512& k, const Nodes16& n, __mmask16 refined, Range* next,
@@ -223,63 +274,131 @@ FAS_RT_INLINE __m512 writeMorph16(const Constants512& k, const HierarchyView& v,
   return pn;
 }
 
+// The cut's state while it walks the levels (one level list in, the next one out).
+struct CutWalk {
+  Range* cur;
+  Range* next;
+  uint32_t cur_count, next_count;
+  uint32_t count, visited;
+  float* proj_cur;
+  float* proj_next;
+};
+
+// A run's chunks: selected nodes to the output (index order), refined nodes' child ranges to
+// the next level list, and with kMorph the parents and morph factors.
 template <bool kCull, bool kMorph>
-FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
-                                  Range* list_b, uint32_t limit, bool& over_limit, const MorphLists* morph) {
-  Range* cur = list_a;
-  Range* next = list_b;
-  cur[0] = Range{0, v.root_count};
-  uint32_t cur_count = 1;
-  uint32_t count = 0, visited = 0;
+FAS_RT_INLINE void cutRun512(const Constants512& k, const HierarchyView& v, CutOutput& out, const CutWalk& w,
+                             uint32_t& count, uint32_t& next_count, const Run& run, MorphChunk& m, bool want_proj) {
   uint32_t* const nodes = out.nodes;
   const uint32_t capacity = out.capacity;
-  Constants512 k;
-  initConstants(k, p);
-  float* proj_cur = kMorph ? morph->proj_a : nullptr;
-  float* proj_next = kMorph ? morph->proj_b : nullptr;
-  if (kMorph) proj_cur[0] = 0.f;  // the roots' range: no parent (their factor is 1)
-  const bool want_proj = kMorph && out.morph;
-
-  over_limit = false;
-  while (cur_count) {
-    if (overLimit(count, cur, cur_count, kCull, limit)) {
-      over_limit = true;
-      out.visited = visited;
-      return Status::Ok;
+  for (uint32_t base = run.first; base < run.end; base += 16) {
+    const Nodes16 n = evaluate16<kCull>(k, v, base, run.end, run.inside);
+    const __mmask16 selected = __mmask16(n.keep & ~n.refine);
+    if (kMorph) {
+      const uint32_t lanes = run.end - base < 16 ? run.end - base : 16;
+      const __m512 pn = writeMorph16(k, v, n, base, lanes, selected, count, capacity, out.threshold, out, m);
+      // The refined nodes' proj beside their child ranges (whole vectors: kListSlack).
+      if (want_proj && n.refine) _mm512_storeu_ps(w.proj_next + next_count, _mm512_maskz_compress_ps(n.refine, pn));
     }
-    uint32_t next_count = 0;
-    for (uint32_t i = 0; i < cur_count; ++i) {
-      MorphChunk m{proj_cur, i, 0};
-      if (kMorph && i + kPrefetchDistance < cur_count) prefetch(v.parent + cur[i + kPrefetchDistance].first);
-      const Run run = takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
-      visited += run.end - run.first;
-      if (kMorph) m.last_parent = v.parent[run.first];
-      for (uint32_t base = run.first; base < run.end; base += 16) {
-        const Nodes16 n = evaluate16<kCull>(k, v, base, run.end, run.inside);
+    // Selected nodes, in index order (near the output's end a masked store: never past it).
+    const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
+    const __m512i chosen = _mm512_maskz_compress_epi32(selected, _mm512_add_epi32(_mm512_set1_epi32(int(base)), k.lane));
+    if (count + 16 <= capacity) _mm512_storeu_si512(nodes + count, chosen);
+    else _mm512_mask_storeu_epi32(nodes + count, __mmask16((1u << chosen_count) - 1u), chosen);
+    count += chosen_count;
+    appendChildren16(k, n, n.refine, w.next, next_count);
+  }
+}
+
+// One level. kPair (no morph output): a run of at most eight nodes followed by another one
+// shares a chunk with it (evaluatePair16), where a binary tree's or a sparse cut's short runs
+// would each leave most lanes empty. Lanes, output and the next list stay in index order.
+template <bool kCull, bool kMorph, bool kPair>
+FAS_RT_INLINE void cutLevel512(const Constants512& k, const HierarchyView& v, CutOutput& out, CutWalk& w,
+                               bool want_proj) {
+  static_assert(!(kPair && kMorph), "morph output keeps one run per chunk (its parent slots)");
+  uint32_t* const nodes = out.nodes;
+  const uint32_t capacity = out.capacity;
+  const Range* const cur = w.cur;
+  const uint32_t cur_count = w.cur_count;
+  // The counters as locals: stores into the output (uint32_t too) cannot alias them.
+  uint32_t count = w.count, next_count = w.next_count, visited = w.visited;
+  bool carried = false;  // kPair: a run taken as a partner that did not fit, processed next
+  Run carry{0, 0, false};
+  for (uint32_t i = 0; i < cur_count; ++i) {
+    MorphChunk m{w.proj_cur, i, 0};
+    if (kMorph && i + kPrefetchDistance < cur_count) prefetch(v.parent + cur[i + kPrefetchDistance].first);
+    const Run run = carried ? carry : takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
+    carried = false;
+    visited += run.end - run.first;
+    if (kPair && run.end - run.first <= 8 && i + 1 < cur_count && (cur[i + 1].count & kIndex) <= 8 &&
+        run.first + 8 <= v.node_count) {
+      ++i;
+      const Run second = takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
+      if (second.end - second.first <= 8 && second.first + 8 <= v.node_count) {
+        visited += second.end - second.first;
+        const __mmask16 inside = __mmask16((run.inside ? 0x00ffu : 0u) | (second.inside ? 0xff00u : 0u));
+        const Nodes16 n = evaluatePair16<kCull>(k, v, run.first, run.end - run.first, second.first,
+                                                second.end - second.first, inside);
         const __mmask16 selected = __mmask16(n.keep & ~n.refine);
-        if (kMorph) {
-          const uint32_t lanes = run.end - base < 16 ? run.end - base : 16;
-          const __m512 pn = writeMorph16(k, v, n, base, lanes, selected, count, capacity, out.threshold, out, m);
-          // The refined nodes' proj beside their child ranges (whole vectors: kListSlack).
-          if (want_proj && n.refine) _mm512_storeu_ps(proj_next + next_count, _mm512_maskz_compress_ps(n.refine, pn));
-        }
-        // Selected nodes, in index order (near the output's end a masked store: never past it).
         const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
-        const __m512i chosen = _mm512_maskz_compress_epi32(selected, _mm512_add_epi32(_mm512_set1_epi32(int(base)), k.lane));
+        const __m512i index = _mm512_mask_blend_epi32(
+            __mmask16(0xff00), _mm512_add_epi32(_mm512_set1_epi32(int(run.first)), k.lane),
+            _mm512_add_epi32(_mm512_set1_epi32(int(second.first) - 8), k.lane));
+        const __m512i chosen = _mm512_maskz_compress_epi32(selected, index);
         if (count + 16 <= capacity) _mm512_storeu_si512(nodes + count, chosen);
         else _mm512_mask_storeu_epi32(nodes + count, __mmask16((1u << chosen_count) - 1u), chosen);
         count += chosen_count;
-        appendChildren16(k, n, n.refine, next, next_count);
+        appendChildren16(k, n, n.refine, w.next, next_count);
+        continue;
       }
+      carry = second;  // it goes after this run, in the next iteration
+      carried = true;
+      --i;  // that iteration's ++i lands on second's last range again
     }
-    Range* swap = cur;
-    cur = next;
-    next = swap;
-    if (kMorph) std::swap(proj_cur, proj_next);
-    cur_count = next_count;
+    if (kMorph) m.last_parent = v.parent[run.first];
+    cutRun512<kCull, kMorph>(k, v, out, w, count, next_count, run, m, want_proj);
   }
-  out.count = count;
-  out.visited = visited;
+  w.count = count, w.next_count = next_count, w.visited = visited;
+}
+
+// Levels whose ranges average at most this many nodes are cut with paired short runs: where
+// ranges are longer (Igea's 1M cut) the pairing's extra tests cost more than it saves.
+constexpr uint32_t kPairMaxMeanRange = 5;
+
+template <bool kCull, bool kMorph>
+FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
+                                  Range* list_b, uint32_t limit, bool& over_limit, const MorphLists* morph) {
+  CutWalk w{list_a, list_b, 1, 0, 0, 0, kMorph ? morph->proj_a : nullptr, kMorph ? morph->proj_b : nullptr};
+  w.cur[0] = Range{0, v.root_count};
+  Constants512 k;
+  initConstants(k, p);
+  if (kMorph) w.proj_cur[0] = 0.f;  // the roots' range: no parent (their factor is 1)
+  const bool want_proj = kMorph && out.morph;
+
+  over_limit = false;
+  while (w.cur_count) {
+    if (overLimit(w.count, w.cur, w.cur_count, kCull, limit)) {
+      over_limit = true;
+      out.visited = w.visited;
+      return Status::Ok;
+    }
+    w.next_count = 0;
+    bool pair = false;
+    if (!kMorph) {
+      uint64_t level_nodes = 0;
+      for (uint32_t i = 0; i < w.cur_count; ++i) level_nodes += w.cur[i].count & kIndex;
+      pair = level_nodes <= uint64_t(kPairMaxMeanRange) * w.cur_count;
+    }
+    if (kMorph) cutLevel512<kCull, kMorph, false>(k, v, out, w, want_proj);
+    else if (pair) cutLevel512<kCull, false, true>(k, v, out, w, want_proj);
+    else cutLevel512<kCull, false, false>(k, v, out, w, want_proj);
+    std::swap(w.cur, w.next);
+    if (kMorph) std::swap(w.proj_cur, w.proj_next);
+    w.cur_count = w.next_count;
+  }
+  out.count = w.count;
+  out.visited = w.visited;
   return Status::Ok;
 }
 

@@ -316,6 +316,24 @@ void select(Bytes& in, const HierarchyView& v) {
         }
         if (!same) broken("the selection kernels disagree", kernel == SelectKernel::Avx2 ? "(AVX2)" : "(scalar)");
       }
+      if (!binding) {
+        // Nodes only, where the AVX-512 kernel pairs short runs in one chunk: the same nodes,
+        // order and visits from every kernel, and as with morph output.
+        std::vector<uint32_t> plain_nodes(bound);
+        for (const SelectKernel kernel : {SelectKernel::Avx512, SelectKernel::Avx2, SelectKernel::Scalar}) {
+          setSelectKernelLimit(kernel);
+          CutOutput plain = out;
+          plain.nodes = plain_nodes.data();
+          plain.parents = nullptr;
+          plain.morph = nullptr;
+          const Status o = selectCut(plain, v, params, scratch.data(), scratch.size());
+          setSelectKernelLimit(SelectKernel::Avx512);
+          if (o != Status::Ok || plain.count != out.count || plain.visited != out.visited ||
+              std::memcmp(plain.nodes, out.nodes, sizeof(uint32_t) * out.count) != 0)
+            broken("a nodes-only cut differs from the cut with morph output",
+                   kernel == SelectKernel::Avx512 ? "(AVX-512)" : kernel == SelectKernel::Avx2 ? "(AVX2)" : "(scalar)");
+        }
+      }
     } else if (s != Status::BadParams) broken("selectCut failed with enough memory", statusString(s));
     CutOutput coherent = out;
     coherent.count = 0;
