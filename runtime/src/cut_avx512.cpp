@@ -96,6 +96,48 @@ struct Nodes16 {
   __mmask16 inside;  // fully inside the frustum
 };
 
+// The tests of a chunk whose error, child counts and first children are in n and whose bounds
+// records are b0-b3 (records 0-3, 4-7, 8-11, 12-15): transposed, needsRefine() and
+// frustumTest() as masks. `inside`: the lanes of a range inside the frustum, which skip the
+// planes.
+template <bool kCull>
+FAS_RT_INLINE void testNodes16(const Constants512& k, Nodes16& n, __m512 b0, __m512 b1, __m512 b2, __m512 b3,
+                               __mmask16 valid, __mmask16 inside) {
+  const __m512 xy01 = _mm512_permutex2var_ps(b0, k.pick_xy, b1), zr01 = _mm512_permutex2var_ps(b0, k.pick_zr, b1);
+  const __m512 xy23 = _mm512_permutex2var_ps(b2, k.pick_xy, b3), zr23 = _mm512_permutex2var_ps(b2, k.pick_zr, b3);
+  const __m512 x = _mm512_permutex2var_ps(xy01, k.low_halves, xy23);
+  const __m512 y = _mm512_permutex2var_ps(xy01, k.high_halves, xy23);
+  const __m512 z = _mm512_permutex2var_ps(zr01, k.low_halves, zr23);
+  n.r = _mm512_permutex2var_ps(zr01, k.high_halves, zr23);
+
+  // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2) & (cc != 0).
+  const __m512 q = _mm512_mul_ps(n.e, k.s_over_tau);
+  const __m512 dx = _mm512_sub_ps(x, k.ex), dy = _mm512_sub_ps(y, k.ey), dz = _mm512_sub_ps(z, k.ez);
+  n.d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
+  const __m512 kr = _mm512_add_ps(q, n.r);
+  const __mmask16 refine = _mm512_cmp_ps_mask(n.e, k.zero, _CMP_GT_OQ) &
+                           _mm512_cmp_ps_mask(q, k.min_distance, _CMP_GT_OQ) &
+                           _mm512_cmp_ps_mask(n.d2, _mm512_mul_ps(kr, kr), _CMP_LT_OQ) & _mm512_test_epi32_mask(n.cc, n.cc);
+
+  // frustumTest(): culled if outside one plane, inside if no plane cuts the sphere.
+  n.keep = valid;
+  n.inside = inside;
+  if (kCull && inside != 0xffff) {
+    const __m512 neg_r = _mm512_xor_ps(n.r, _mm512_set1_ps(-0.f));
+    __mmask16 culled = 0, partial = 0;
+    for (int j = 0; j < 6; ++j) {
+      const __m512* q4 = k.plane + 4 * j;
+      const __m512 dist = _mm512_add_ps(
+          _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(q4[0], x), _mm512_mul_ps(q4[1], y)), _mm512_mul_ps(q4[2], z)), q4[3]);
+      culled |= _mm512_cmp_ps_mask(dist, neg_r, _CMP_LT_OQ);
+      partial |= _mm512_cmp_ps_mask(dist, n.r, _CMP_LT_OQ);
+    }
+    n.keep = __mmask16(valid & ~(culled & ~inside));
+    n.inside = __mmask16(inside | ~partial);
+  }
+  n.refine = __mmask16(refine & n.keep);
+}
+
 template <bool kCull>
 FAS_RT_INLINE Nodes16 evaluate16(const Constants512& k, const HierarchyView& v, uint32_t base, uint32_t end,
                                  bool range_inside) {
@@ -119,39 +161,7 @@ FAS_RT_INLINE Nodes16 evaluate16(const Constants512& k, const HierarchyView& v, 
     b2 = _mm512_maskz_loadu_ps(_mm512_cmplt_epi32_mask(_mm512_add_epi32(k.record, _mm512_set1_epi32(8)), lanes_v), b + 32);
     b3 = _mm512_maskz_loadu_ps(_mm512_cmplt_epi32_mask(_mm512_add_epi32(k.record, _mm512_set1_epi32(12)), lanes_v), b + 48);
   }
-  const __m512 xy01 = _mm512_permutex2var_ps(b0, k.pick_xy, b1), zr01 = _mm512_permutex2var_ps(b0, k.pick_zr, b1);
-  const __m512 xy23 = _mm512_permutex2var_ps(b2, k.pick_xy, b3), zr23 = _mm512_permutex2var_ps(b2, k.pick_zr, b3);
-  const __m512 x = _mm512_permutex2var_ps(xy01, k.low_halves, xy23);
-  const __m512 y = _mm512_permutex2var_ps(xy01, k.high_halves, xy23);
-  const __m512 z = _mm512_permutex2var_ps(zr01, k.low_halves, zr23);
-  n.r = _mm512_permutex2var_ps(zr01, k.high_halves, zr23);
-
-  // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2) & (cc != 0).
-  const __m512 q = _mm512_mul_ps(n.e, k.s_over_tau);
-  const __m512 dx = _mm512_sub_ps(x, k.ex), dy = _mm512_sub_ps(y, k.ey), dz = _mm512_sub_ps(z, k.ez);
-  n.d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
-  const __m512 kr = _mm512_add_ps(q, n.r);
-  const __mmask16 refine = _mm512_cmp_ps_mask(n.e, k.zero, _CMP_GT_OQ) &
-                           _mm512_cmp_ps_mask(q, k.min_distance, _CMP_GT_OQ) &
-                           _mm512_cmp_ps_mask(n.d2, _mm512_mul_ps(kr, kr), _CMP_LT_OQ) & _mm512_test_epi32_mask(n.cc, n.cc);
-
-  // frustumTest(): culled if outside one plane, inside if no plane cuts the sphere.
-  n.keep = valid;
-  n.inside = range_inside ? __mmask16(0xffff) : __mmask16(0);
-  if (kCull && !range_inside) {
-    const __m512 neg_r = _mm512_xor_ps(n.r, _mm512_set1_ps(-0.f));
-    __mmask16 culled = 0, partial = 0;
-    for (int j = 0; j < 6; ++j) {
-      const __m512* q4 = k.plane + 4 * j;
-      const __m512 dist = _mm512_add_ps(
-          _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(q4[0], x), _mm512_mul_ps(q4[1], y)), _mm512_mul_ps(q4[2], z)), q4[3]);
-      culled |= _mm512_cmp_ps_mask(dist, neg_r, _CMP_LT_OQ);
-      partial |= _mm512_cmp_ps_mask(dist, n.r, _CMP_LT_OQ);
-    }
-    n.keep = __mmask16(n.keep & ~culled);
-    n.inside = __mmask16(~partial);
-  }
-  n.refine = __mmask16(refine & n.keep);
+  testNodes16<kCull>(k, n, b0, b1, b2, b3, valid, range_inside ? __mmask16(0xffff) : __mmask16(0));
   return n;
 }
 
@@ -171,38 +181,8 @@ FAS_RT_INLINE Nodes16 evaluatePair16(const Constants512& k, const HierarchyView&
                             _mm256_loadu_si256(reinterpret_cast<const __m256i*>(v.first_child + b)), 1);
   const float* pa = v.bounds + 4 * size_t(a);
   const float* pb = v.bounds + 4 * size_t(b);
-  const __m512 b0 = _mm512_loadu_ps(pa), b1 = _mm512_loadu_ps(pa + 16);
-  const __m512 b2 = _mm512_loadu_ps(pb), b3 = _mm512_loadu_ps(pb + 16);
-  const __m512 xy01 = _mm512_permutex2var_ps(b0, k.pick_xy, b1), zr01 = _mm512_permutex2var_ps(b0, k.pick_zr, b1);
-  const __m512 xy23 = _mm512_permutex2var_ps(b2, k.pick_xy, b3), zr23 = _mm512_permutex2var_ps(b2, k.pick_zr, b3);
-  const __m512 x = _mm512_permutex2var_ps(xy01, k.low_halves, xy23);
-  const __m512 y = _mm512_permutex2var_ps(xy01, k.high_halves, xy23);
-  const __m512 z = _mm512_permutex2var_ps(zr01, k.low_halves, zr23);
-  n.r = _mm512_permutex2var_ps(zr01, k.high_halves, zr23);
-
-  const __m512 q = _mm512_mul_ps(n.e, k.s_over_tau);
-  const __m512 dx = _mm512_sub_ps(x, k.ex), dy = _mm512_sub_ps(y, k.ey), dz = _mm512_sub_ps(z, k.ez);
-  n.d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
-  const __m512 kr = _mm512_add_ps(q, n.r);
-  const __mmask16 refine = _mm512_cmp_ps_mask(n.e, k.zero, _CMP_GT_OQ) &
-                           _mm512_cmp_ps_mask(q, k.min_distance, _CMP_GT_OQ) &
-                           _mm512_cmp_ps_mask(n.d2, _mm512_mul_ps(kr, kr), _CMP_LT_OQ) & _mm512_test_epi32_mask(n.cc, n.cc);
-  n.keep = valid;
-  n.inside = inside;
-  if (kCull && inside != 0xffff) {  // the lanes of a run inside the frustum skip the planes
-    const __m512 neg_r = _mm512_xor_ps(n.r, _mm512_set1_ps(-0.f));
-    __mmask16 culled = 0, partial = 0;
-    for (int j = 0; j < 6; ++j) {
-      const __m512* q4 = k.plane + 4 * j;
-      const __m512 dist = _mm512_add_ps(
-          _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(q4[0], x), _mm512_mul_ps(q4[1], y)), _mm512_mul_ps(q4[2], z)), q4[3]);
-      culled |= _mm512_cmp_ps_mask(dist, neg_r, _CMP_LT_OQ);
-      partial |= _mm512_cmp_ps_mask(dist, n.r, _CMP_LT_OQ);
-    }
-    n.keep = __mmask16(valid & ~(culled & ~inside));
-    n.inside = __mmask16(inside | ~partial);
-  }
-  n.refine = __mmask16(refine & n.keep);
+  testNodes16<kCull>(k, n, _mm512_loadu_ps(pa), _mm512_loadu_ps(pa + 16), _mm512_loadu_ps(pb), _mm512_loadu_ps(pb + 16),
+                     valid, inside);
   return n;
 }
 
