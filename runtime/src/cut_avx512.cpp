@@ -5,7 +5,8 @@
 // past the mask) take over: masked stores everywhere made the large cuts 2x slower.
 // The same float operations in the same order as select.cpp's scalar loop (the runtime is
 // built with -ffp-contract=off): decisions, order and `visited` are bit-identical.
-// With MorphLists it writes the parents and morph factors too (writeMorph16).
+// With MorphLists it writes the parents and morph factors too (writeMorph16); without, two
+// short runs can share a chunk (cutLevel512, evaluatePair16).
 // Also the budgeted cut's fast-start passes (BucketPass, select_internal.h), which share the
 // chunk evaluation (evaluate16) and the child-range append with the cut kernel.
 
