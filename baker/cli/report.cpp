@@ -105,6 +105,7 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   o["size_guard"] = c.simplify.size_guard;
   o["guard_release"] = c.simplify.guard_release;
   o["guard_release_below"] = c.simplify.guard_release_below;
+  o["forced_merges"] = c.simplify.narrow_forced_merges ? "narrow" : "whole";
   o["threads"] = c.threads;
   o["compress"] = c.compress;
   o["error_tolerance_px"] = c.levels.error_tolerance_px;
@@ -130,6 +131,8 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   h["leaves"] = asset.leaf_count;
   h["roots"] = asset.root_count;
   h["collapses"] = st.simplify.collapses;
+  h["forced_merges"] = st.simplify.forced_merges;
+  h["narrowed_merges"] = st.simplify.narrowed_merges;
   h["simplifier_peak_working_bytes"] = st.simplify.peak_working_bytes;
   j["hierarchy"] = h;
 

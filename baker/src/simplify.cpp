@@ -49,6 +49,7 @@ SimplifyConfig literalSimplifyConfig() {
   c.coverage_guard_deg = 0.f;
   c.size_guard = 0.f;
   c.guard_release = 0.f;
+  c.narrow_forced_merges = false;
   return c;
 }
 
@@ -183,6 +184,12 @@ class Simplifier {
   }
   std::vector<Released> releases_;
   void releaseDeferred();
+  // A forced merge (a popped neighborhood the guards put back: nothing within them is left):
+  // with narrow_forced_merges, the representative to make instead of the whole neighborhood's,
+  // in members_ and pending_ (docs/algorithm.md "Narrow forced merges"). Returns whether it
+  // dropped members; either way collapse(i) takes members_ and pending_.
+  bool narrowForced(uint32_t i);
+  std::vector<std::pair<float, uint32_t>> aligned_;  // narrowForced's (angle bound, member)
   size_t node_capacity_ = 0;  // what every per-node array is reserved for
   float color_norm_ = 0.f;
   bool has_color_ = true;
@@ -382,6 +389,54 @@ void Simplifier::releaseDeferred() {
   }
 }
 
+bool Simplifier::narrowForced(uint32_t i) {
+  gatherLive(members_, i);
+  Pending& r = pending_;
+  const RepresentativeOptions options = representativeOptions();
+  const double rms = std::sqrt(live_area_ / live_count_);
+  auto fit = [&] {
+    r.info = RepresentativeInfo{};
+    representativeGeometry(r.p, r.nrm, &r.r, &r.info, arrays(), members_.data(), members_.size(), options);
+    r.cone = coneOf(r.nrm);
+    return !(r.cone > guard_cone_) || releasable(r.r, rms);
+  };
+  auto keep = [&] {  // what collapse(i) uses, as after exceedsGuard
+    r.node = i;
+    representativeColor(r.c, &r.info, arrays(), members_.data(), members_.size(), r.p, r.nrm, r.r, options,
+                        out_.nodeCount() - n0_ + 1);
+  };
+  if (fit()) {  // within the guards (put back by the size guard only, or released): whole
+    keep();
+    return false;
+  }
+  // The members by their angle to the owner's normal plus their own cone: a bound on the cone
+  // that each adds, without a fit.
+  const float* normals = out_.surfels.normals.data();
+  const float* ni = normals + 3 * size_t(i);
+  aligned_.clear();
+  for (size_t k = 1; k < members_.size(); ++k) {
+    const uint32_t m = members_[k];
+    const float* q = normals + 3 * size_t(m);
+    const float dot = std::clamp(q[0] * ni[0] + q[1] * ni[1] + q[2] * ni[2], -1.f, 1.f);
+    aligned_.push_back({std::acos(dot) + cone_[m], m});
+  }
+  std::sort(aligned_.begin(), aligned_.end());
+  // Grow the prefix while its disk stays within the guard: the owner and the first member at
+  // least.
+  size_t k = 1;
+  auto take = [&](size_t count) {
+    members_.resize(1);
+    for (size_t t = 0; t < count; ++t) members_.push_back(aligned_[t].second);
+    std::sort(members_.begin() + 1, members_.end());  // owner first, then ascending, as gatherLive
+    return fit();
+  };
+  if (take(1))
+    while (k + 1 < aligned_.size() && take(k + 1)) ++k;
+  if (members_.size() != k + 1) take(k);
+  keep();
+  return k < aligned_.size();  // false for a pair: nothing to drop
+}
+
 void Simplifier::heapRemove(uint32_t node) {
   const uint32_t k = heap_pos_[node];
   if (k == kNone) return;
@@ -453,7 +508,7 @@ void Simplifier::notePeak() {
   size_t b = bytesOf(lab_) + bytesOf(cone_) + bytesOf(alive_) + bytesOf(heap_pos_) + bytesOf(mark_) + bytesOf(list_begin_) +
              bytesOf(list_size_) + bytesOf(list_live_) + bytesOf(initial_.begin) + bytesOf(initial_.count) +
              bytesOf(initial_.bytes) + bytesOf(pool_) + peak_extra_ + bytesOf(rev_head_) + bytesOf(rev_owner_) + bytesOf(rev_next_) + bytesOf(heap_) +
-             bytesOf(releases_) + grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(rebuild_);
+             bytesOf(releases_) + bytesOf(aligned_) + grid_.memoryBytes() + bytesOf(members_) + bytesOf(cost_members_) + bytesOf(list_) + bytesOf(rebuild_);
   st_.peak_working_bytes = std::max(st_.peak_working_bytes, b);
 }
 
@@ -756,6 +811,10 @@ void Simplifier::run() {
         bool has_rep = i >= n0_;
         forEachListed(i, [&](uint32_t j) { has_rep = has_rep || (alive_[j] && j >= n0_); });
         if (has_rep) ++st_.zero_cost_remerges;
+      }
+      if (guard_ && (alive_[i] & kDeferred)) {
+        ++st_.forced_merges;
+        if (cfg_.narrow_forced_merges && narrowForced(i)) ++st_.narrowed_merges;
       }
       collapse(i);
       if (!releases_.empty()) releaseDeferred();

@@ -110,6 +110,19 @@ bool bitIdentical(const SurfelHierarchy& a, const SurfelHierarchy& b) {
          same(a.children, b.children) && same(a.error, b.error);
 }
 
+// Whether a and b made the same first `count` collapses (same children, in order).
+bool sameCollapses(const SurfelHierarchy& a, const SurfelHierarchy& b, size_t count) {
+  if (a.collapseCount() < count || b.collapseCount() < count) return false;
+  for (size_t k = 0; k < count; ++k) {
+    const uint32_t node = uint32_t(a.leaf_count + k);
+    if (a.childCount(node) != b.childCount(node) ||
+        !std::equal(a.children.begin() + a.child_offset[node], a.children.begin() + a.child_offset[node + 1],
+                    b.children.begin() + b.child_offset[node]))
+      return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 TEST_CASE("simplify", "[simplify]") {
@@ -186,8 +199,12 @@ TEST_CASE("simplify", "[simplify]") {
   SECTION("the coverage guard keeps every disk within 60 degrees of its leaves while it can") {
     // A cube: merging across a crease makes a disk whose normal is 45 degrees or more off the
     // faces' on both sides; corners, more. With the guard such merges wait until no other is left.
+    // Whole forced merges: this cube's forced merges start at 49 live surfels (2.04%), and a
+    // narrowed one takes the count to 48 = 2% exactly (section "a forced merge ..." below).
     const SurfelCloud cube = test::makeCube(20, 1.f);
-    SimplifyConfig on = cfgWith(CollapseOrder::Cost), off = on;
+    SimplifyConfig on = cfgWith(CollapseOrder::Cost);
+    on.narrow_forced_merges = false;
+    SimplifyConfig off = on;
     off.coverage_guard_deg = 0.f;
     SimplifyStats st_on, st_off;
     const SurfelHierarchy h_on = run(cube, on, &st_on), h_off = run(cube, off, &st_off);
@@ -232,7 +249,11 @@ TEST_CASE("simplify", "[simplify]") {
         m[c] = std::cos(tilt) * n[c] + std::sin(tilt) * (std::cos(phi) * u[c] + std::sin(phi) * v[c]);
       std::copy(m, m + 3, n);
     }
-    SimplifyConfig held = cfgWith(CollapseOrder::Cost), released = held;
+    // The release alone: with narrowed forced merges (section below) the held cap is broken up
+    // too, once nothing else is left, which at 20% it already is (70% -> 54% untouched).
+    SimplifyConfig held = cfgWith(CollapseOrder::Cost);
+    held.narrow_forced_merges = false;
+    SimplifyConfig released = held;
     held.guard_release = 0.f;
     released.guard_release = 1.f;
     released.guard_release_below = 1.f;  // from the first collapse
@@ -261,17 +282,6 @@ TEST_CASE("simplify", "[simplify]") {
     // Started later, the release leaves the sequence as it was until the live count falls to
     // the start, and still acts after it. From the first collapse it changes the sequence at
     // 29% of the input (measured), so a start at 20% is a real restriction.
-    auto sameCollapses = [](const SurfelHierarchy& a, const SurfelHierarchy& b, size_t count) {
-      if (a.collapseCount() < count || b.collapseCount() < count) return false;
-      for (size_t k = 0; k < count; ++k) {
-        const uint32_t node = uint32_t(a.leaf_count + k);
-        if (a.childCount(node) != b.childCount(node) ||
-            !std::equal(a.children.begin() + a.child_offset[node], a.children.begin() + a.child_offset[node + 1],
-                        b.children.begin() + b.child_offset[node]))
-          return false;
-      }
-      return true;
-    };
     SimplifyConfig late = released;
     late.guard_release_below = 0.2f;
     SimplifyStats st_late;
@@ -292,6 +302,39 @@ TEST_CASE("simplify", "[simplify]") {
     REQUIRE(defaultSimplifyConfig().guard_release == 0.5f);
     REQUIRE(defaultSimplifyConfig().guard_release_below == 0.1f);
     REQUIRE(literalSimplifyConfig().guard_release == 0.f);
+  }
+  SECTION("a forced merge takes only the members aligned with its owner") {
+    // The cube of the coverage-guard section: below 49 live surfels every neighborhood spans a
+    // crease or a corner, so each merge left crosses the guard. Narrowed, it merges the owner
+    // with the members closest to its normal instead of folding faces together.
+    const SurfelCloud cube = test::makeCube(20, 1.f);
+    SimplifyConfig narrow = cfgWith(CollapseOrder::Cost), whole = narrow;
+    whole.narrow_forced_merges = false;
+    SimplifyStats st_narrow, st_whole;
+    const SurfelHierarchy h_narrow = run(cube, narrow, &st_narrow), h_whole = run(cube, whole, &st_whole);
+    REQUIRE(defaultSimplifyConfig().narrow_forced_merges);
+    REQUIRE_FALSE(literalSimplifyConfig().narrow_forced_merges);
+    REQUIRE(st_whole.forced_merges > 0);
+    REQUIRE(st_whole.narrowed_merges == 0);
+    REQUIRE(st_narrow.narrowed_merges > 0);
+    REQUIRE(st_narrow.narrowed_merges <= st_narrow.forced_merges);
+    // Same sequence up to the first merge across the guard; there the narrowed one takes fewer.
+    size_t first = 0;
+    while (first < h_whole.collapseCount() && leafConeDeg(h_whole, uint32_t(h_whole.leaf_count + first)) <= 60.0)
+      ++first;
+    REQUIRE(first < h_whole.collapseCount());
+    REQUIRE(sameCollapses(h_narrow, h_whole, first));
+    const uint32_t node = uint32_t(h_whole.leaf_count + first);
+    REQUIRE(h_narrow.childCount(node) < h_whole.childCount(node));
+    // Measured at 1% (24 disks): coverage 0.980 -> 0.986, geo rms 30% lower.
+    SurfelSetError e_narrow, e_whole;
+    MetricsOptions mo;
+    mo.threads = 1;
+    compareSurfelSets(e_narrow, cube, levelCloud(h_narrow, 0.01), mo);
+    compareSurfelSets(e_whole, cube, levelCloud(h_whole, 0.01), mo);
+    CAPTURE(e_whole.coverage, e_narrow.coverage, e_whole.geo_rms, e_narrow.geo_rms);
+    REQUIRE(e_narrow.coverage > e_whole.coverage);
+    REQUIRE(e_narrow.geo_rms < 0.8 * e_whole.geo_rms);
   }
   SECTION("two runs give bit-identical hierarchies, for any thread count") {
     const SurfelCloud s = stripedCube();
@@ -430,5 +473,57 @@ TEST_CASE("simplify: the guard release keeps the Duck's 5% level from running aw
       REQUIRE(e_default.color_rmse == e_held.color_rmse);
     }
     if (ratio == 0.05) REQUIRE(e_default.geo_rms < 0.6 * e_held.geo_rms);
+  }
+}
+
+TEST_CASE("simplify: narrowed forced merges keep Spot and the Duck covered down to 1%", "[simplify][data]") {
+  // Below about 2% of Spot (500 disks for the whole cow) every neighborhood left spans more
+  // than the coverage guard's 60 degrees, so the last merges cross it. Whole, they fold legs,
+  // ears and horns into disks that miss their back sides: coverage at 1% 0.986-0.996 by alpha
+  // (docs/algorithm.md "Narrow forced merges"). Narrowed, every alpha keeps 0.998 and more.
+  FAS_REQUIRE_DATA("spot/spot_triangulated.obj");
+  FAS_REQUIRE_DATA("duck/Duck.glb");
+  auto load = [](const char* file, const char* texture) {
+    InputModel model;
+    ReadReport read;
+    std::string error;
+    ReadOptions options;
+    if (texture) options.texture_path = test::dataPath(texture);
+    REQUIRE(readModel(test::dataPath(file), options, model, read, error));
+    SurfelCloud cloud;
+    SurfelizeReport report;
+    surfelize(cloud, report, model, SurfelizeOptions());
+    return cloud;
+  };
+  const SurfelCloud spot = load("spot/spot_triangulated.obj", "spot/spot_texture.png");
+  const SurfelCloud duck = load("duck/Duck.glb", nullptr);
+  MetricsOptions mo;
+  mo.threads = 1;
+  auto errorsAt = [&](const SurfelCloud& cloud, const SurfelHierarchy& h, double ratio) {
+    SurfelSetError e;
+    compareSurfelSets(e, cloud, levelCloud(h, ratio), mo);
+    return e;
+  };
+  for (const float alpha : {0.f, 0.25f, 0.5f, 0.75f, 1.f}) {
+    const SurfelHierarchy h = run(spot, cfgWith(CollapseOrder::Cost, alpha));
+    for (const double ratio : {0.02, 0.01}) {
+      const SurfelSetError e = errorsAt(spot, h, ratio);
+      INFO("Spot, alpha " << alpha << ", ratio " << ratio << ": coverage " << e.coverage);
+      REQUIRE(e.coverage >= 0.995);
+    }
+  }
+  // Alpha 0, where whole forced merges did worst (measured: Spot 0.986 -> 0.9993 at 1%, geo rms
+  // 25% lower; the Duck 0.990 -> 0.9993).
+  for (const bool is_spot : {true, false}) {
+    const SurfelCloud& cloud = is_spot ? spot : duck;
+    SimplifyConfig narrow = cfgWith(CollapseOrder::Cost, 0.f), whole = narrow;
+    whole.narrow_forced_merges = false;
+    const SurfelSetError e_narrow = errorsAt(cloud, run(cloud, narrow), 0.01);
+    const SurfelSetError e_whole = errorsAt(cloud, run(cloud, whole), 0.01);
+    INFO((is_spot ? "Spot" : "the Duck") << ": coverage whole " << e_whole.coverage << ", narrow "
+                                         << e_narrow.coverage);
+    REQUIRE(e_whole.coverage < 0.995);
+    REQUIRE(e_narrow.coverage >= 0.995);
+    if (is_spot) REQUIRE(e_narrow.geo_rms < 0.9 * e_whole.geo_rms);
   }
 }
