@@ -199,6 +199,19 @@ FAS_RT_INLINE void appendChildren16(const Constants512& k, const Nodes16& n, __m
   next_count += uint32_t(__builtin_popcount(refined));
 }
 
+// A chunk's selected nodes (`index`: each lane's node) to the output in index order, near its
+// end with a masked store (never past it), and its refined nodes' child ranges to the next list.
+FAS_RT_INLINE void storeChunk(const Constants512& k, const Nodes16& n, __mmask16 selected, __m512i index,
+                              uint32_t* nodes, uint32_t capacity, uint32_t& count, Range* next,
+                              uint32_t& next_count) {
+  const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
+  const __m512i chosen = _mm512_maskz_compress_epi32(selected, index);
+  if (count + 16 <= capacity) _mm512_storeu_si512(nodes + count, chosen);
+  else _mm512_mask_storeu_epi32(nodes + count, __mmask16((1u << chosen_count) - 1u), chosen);
+  count += chosen_count;
+  appendChildren16(k, n, n.refine, next, next_count);
+}
+
 // Parents and morph factors of a chunk's selected nodes (kMorph, MorphLists in
 // select_internal.h), stored at out.parents / out.morph + count like the nodes. The lanes'
 // ranges are consecutive entries of the level list from `range` on: a lane's entry is
@@ -281,13 +294,8 @@ FAS_RT_INLINE void cutRun512(const Constants512& k, const HierarchyView& v, CutO
       // The refined nodes' proj beside their child ranges (whole vectors: kListSlack).
       if (want_proj && n.refine) _mm512_storeu_ps(w.proj_next + next_count, _mm512_maskz_compress_ps(n.refine, pn));
     }
-    // Selected nodes, in index order (near the output's end a masked store: never past it).
-    const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
-    const __m512i chosen = _mm512_maskz_compress_epi32(selected, _mm512_add_epi32(_mm512_set1_epi32(int(base)), k.lane));
-    if (count + 16 <= capacity) _mm512_storeu_si512(nodes + count, chosen);
-    else _mm512_mask_storeu_epi32(nodes + count, __mmask16((1u << chosen_count) - 1u), chosen);
-    count += chosen_count;
-    appendChildren16(k, n, n.refine, w.next, next_count);
+    storeChunk(k, n, selected, _mm512_add_epi32(_mm512_set1_epi32(int(base)), k.lane), nodes, capacity, count, w.next,
+               next_count);
   }
 }
 
@@ -321,16 +329,10 @@ FAS_RT_INLINE void cutLevel512(const Constants512& k, const HierarchyView& v, Cu
         const __mmask16 inside = __mmask16((run.inside ? 0x00ffu : 0u) | (second.inside ? 0xff00u : 0u));
         const Nodes16 n = evaluatePair16<kCull>(k, v, run.first, run.end - run.first, second.first,
                                                 second.end - second.first, inside);
-        const __mmask16 selected = __mmask16(n.keep & ~n.refine);
-        const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
         const __m512i index = _mm512_mask_blend_epi32(
             __mmask16(0xff00), _mm512_add_epi32(_mm512_set1_epi32(int(run.first)), k.lane),
             _mm512_add_epi32(_mm512_set1_epi32(int(second.first) - 8), k.lane));
-        const __m512i chosen = _mm512_maskz_compress_epi32(selected, index);
-        if (count + 16 <= capacity) _mm512_storeu_si512(nodes + count, chosen);
-        else _mm512_mask_storeu_epi32(nodes + count, __mmask16((1u << chosen_count) - 1u), chosen);
-        count += chosen_count;
-        appendChildren16(k, n, n.refine, w.next, next_count);
+        storeChunk(k, n, __mmask16(n.keep & ~n.refine), index, nodes, capacity, count, w.next, next_count);
         continue;
       }
       carry = second;  // it goes after this run, in the next iteration
