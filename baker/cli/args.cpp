@@ -32,10 +32,11 @@ const char* bakeUsage() {
          "  --guard-release-below R\n"
          "                     ... once at most R times the input's surfels are left, (0, 1]\n"
          "                     (default 0.1: the levels from 10% up are those of --guard-release 0)\n"
-         "  --forced-merges narrow|whole\n"
+         "  --forced-merge-limit D\n"
          "                     a merge across the coverage guard that nothing else is left to\n"
-         "                     precede takes the members most aligned with its owner (default\n"
-         "                     narrow) or its whole neighborhood (whole)\n"
+         "                     precede and that would bend a disk more than D degrees takes only\n"
+         "                     the surfels most aligned with its owner, 0..180, 0 = whole\n"
+         "                     neighborhoods (default 90)\n"
          "  --seed S           seed of the random choices, an unsigned integer (default 1)\n"
          "  --threads T        worker threads, 0 = all cores (default 0); output does not depend on it\n"
          "  --compress         EXT_meshopt_compression + KHR_mesh_quantization (glTF outputs)\n"
@@ -138,7 +139,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
     }
     const bool takes_value = name == "--levels" || name == "--ratios" || name == "--alpha" || name == "--order" ||
                              name == "--coverage-guard" || name == "--size-guard" || name == "--guard-release" ||
-                             name == "--guard-release-below" || name == "--forced-merges" ||
+                             name == "--guard-release-below" || name == "--forced-merge-limit" ||
                              name == "--seed" || name == "--threads" || name == "--texture" || name == "--report";
     const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
                          name == "--info" || name == "-h" || name == "--help" || name == "--version";
@@ -195,10 +196,11 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       if (!parseDouble(value, v) || !(v > 0.0 && v <= 1.0))
         return fail("--guard-release-below: expected a fraction of the input count in (0, 1], got " + quoted(value));
       a.config.simplify.guard_release_below = float(v);
-    } else if (name == "--forced-merges") {
-      if (value == "narrow") a.config.simplify.narrow_forced_merges = true;
-      else if (value == "whole") a.config.simplify.narrow_forced_merges = false;
-      else return fail("--forced-merges: expected \"narrow\" or \"whole\", got " + quoted(value));
+    } else if (name == "--forced-merge-limit") {
+      double v = 0;
+      if (!parseDouble(value, v) || v < 0.0 || v > 180.0)
+        return fail("--forced-merge-limit: expected degrees from 0 (whole merges) to 180, got " + quoted(value));
+      a.config.simplify.forced_merge_deg = float(v);
     } else if (name == "--order") {
       if (value == "fas") a.config.simplify.order = CollapseOrder::Cost;
       else if (value == "random") a.config.simplify.order = CollapseOrder::Random;

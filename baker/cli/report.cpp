@@ -105,7 +105,7 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   o["size_guard"] = c.simplify.size_guard;
   o["guard_release"] = c.simplify.guard_release;
   o["guard_release_below"] = c.simplify.guard_release_below;
-  o["forced_merges"] = c.simplify.narrow_forced_merges ? "narrow" : "whole";
+  o["forced_merge_deg"] = c.simplify.forced_merge_deg;
   o["threads"] = c.threads;
   o["compress"] = c.compress;
   o["error_tolerance_px"] = c.levels.error_tolerance_px;

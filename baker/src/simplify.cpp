@@ -49,7 +49,7 @@ SimplifyConfig literalSimplifyConfig() {
   c.coverage_guard_deg = 0.f;
   c.size_guard = 0.f;
   c.guard_release = 0.f;
-  c.narrow_forced_merges = false;
+  c.forced_merge_deg = 0.f;
   return c;
 }
 
@@ -171,6 +171,7 @@ class Simplifier {
   double live_count_ = 0.0;   // number of live surfels
   float guard_release_ = 0.f; // guard_release (0: off)
   double release_below_ = 0.0; // guard_release_below times the input count
+  float forced_cone_ = 0.f;   // forced_merge_deg in radians, at least guard_cone_ (0: off)
   // Coverage-guard deferrals that guard_release may end, as a heap: the representative's
   // radius, smallest first (ties by node). An entry whose node is no longer deferred is
   // dropped; one whose node was deferred again since only ends that deferral early, and the
@@ -185,7 +186,7 @@ class Simplifier {
   std::vector<Released> releases_;
   void releaseDeferred();
   // A forced merge (a popped neighborhood the guards put back: nothing within them is left):
-  // with narrow_forced_merges, the representative to make instead of the whole neighborhood's,
+  // with forced_merge_deg, the representative to make instead of the whole neighborhood's,
   // in members_ and pending_ (docs/algorithm.md "Narrow forced merges"). Returns whether it
   // dropped members; either way collapse(i) takes members_ and pending_.
   bool narrowForced(uint32_t i);
@@ -398,14 +399,14 @@ bool Simplifier::narrowForced(uint32_t i) {
     r.info = RepresentativeInfo{};
     representativeGeometry(r.p, r.nrm, &r.r, &r.info, arrays(), members_.data(), members_.size(), options);
     r.cone = coneOf(r.nrm);
-    return !(r.cone > guard_cone_) || releasable(r.r, rms);
+    return !(r.cone > forced_cone_) || releasable(r.r, rms);
   };
   auto keep = [&] {  // what collapse(i) uses, as after exceedsGuard
     r.node = i;
     representativeColor(r.c, &r.info, arrays(), members_.data(), members_.size(), r.p, r.nrm, r.r, options,
                         out_.nodeCount() - n0_ + 1);
   };
-  if (fit()) {  // within the guards (put back by the size guard only, or released): whole
+  if (fit()) {  // within the limit (or put back by the size guard only, or released): whole
     keep();
     return false;
   }
@@ -661,6 +662,9 @@ void Simplifier::run() {
   size_guard_ = cfg_.size_guard > 0.f ? cfg_.size_guard : 0.f;
   guard_release_ = cfg_.guard_release > 0.f && cfg_.coverage_guard_deg > 0.f ? cfg_.guard_release : 0.f;
   release_below_ = double(cfg_.guard_release_below) * double(n0_);
+  forced_cone_ = cfg_.forced_merge_deg > 0.f && guard_cone_ < INFINITY
+                     ? std::max(guard_cone_, cfg_.forced_merge_deg * float(std::numbers::pi / 180.0))
+                     : 0.f;
   live_count_ = double(n0_);
   live_area_ = 0.0;
   for (size_t k = 0; k < input.size(); ++k) live_area_ += double(input.radii[k]) * input.radii[k];
@@ -814,7 +818,7 @@ void Simplifier::run() {
       }
       if (guard_ && (alive_[i] & kDeferred)) {
         ++st_.forced_merges;
-        if (cfg_.narrow_forced_merges && narrowForced(i)) ++st_.narrowed_merges;
+        if (forced_cone_ > 0.f && narrowForced(i)) ++st_.narrowed_merges;
       }
       collapse(i);
       if (!releases_.empty()) releaseDeferred();

@@ -199,12 +199,8 @@ TEST_CASE("simplify", "[simplify]") {
   SECTION("the coverage guard keeps every disk within 60 degrees of its leaves while it can") {
     // A cube: merging across a crease makes a disk whose normal is 45 degrees or more off the
     // faces' on both sides; corners, more. With the guard such merges wait until no other is left.
-    // Whole forced merges: this cube's forced merges start at 49 live surfels (2.04%), and a
-    // narrowed one takes the count to 48 = 2% exactly (section "a forced merge ..." below).
     const SurfelCloud cube = test::makeCube(20, 1.f);
-    SimplifyConfig on = cfgWith(CollapseOrder::Cost);
-    on.narrow_forced_merges = false;
-    SimplifyConfig off = on;
+    SimplifyConfig on = cfgWith(CollapseOrder::Cost), off = on;
     off.coverage_guard_deg = 0.f;
     SimplifyStats st_on, st_off;
     const SurfelHierarchy h_on = run(cube, on, &st_on), h_off = run(cube, off, &st_off);
@@ -249,11 +245,7 @@ TEST_CASE("simplify", "[simplify]") {
         m[c] = std::cos(tilt) * n[c] + std::sin(tilt) * (std::cos(phi) * u[c] + std::sin(phi) * v[c]);
       std::copy(m, m + 3, n);
     }
-    // The release alone: with narrowed forced merges (section below) the held cap is broken up
-    // too, once nothing else is left, which at 20% it already is (70% -> 54% untouched).
-    SimplifyConfig held = cfgWith(CollapseOrder::Cost);
-    held.narrow_forced_merges = false;
-    SimplifyConfig released = held;
+    SimplifyConfig held = cfgWith(CollapseOrder::Cost), released = held;
     held.guard_release = 0.f;
     released.guard_release = 1.f;
     released.guard_release_below = 1.f;  // from the first collapse
@@ -309,32 +301,43 @@ TEST_CASE("simplify", "[simplify]") {
     // with the members closest to its normal instead of folding faces together.
     const SurfelCloud cube = test::makeCube(20, 1.f);
     SimplifyConfig narrow = cfgWith(CollapseOrder::Cost), whole = narrow;
-    whole.narrow_forced_merges = false;
+    whole.forced_merge_deg = 0.f;
     SimplifyStats st_narrow, st_whole;
     const SurfelHierarchy h_narrow = run(cube, narrow, &st_narrow), h_whole = run(cube, whole, &st_whole);
-    REQUIRE(defaultSimplifyConfig().narrow_forced_merges);
-    REQUIRE_FALSE(literalSimplifyConfig().narrow_forced_merges);
+    REQUIRE(defaultSimplifyConfig().forced_merge_deg == 90.f);
+    REQUIRE(literalSimplifyConfig().forced_merge_deg == 0.f);
     REQUIRE(st_whole.forced_merges > 0);
     REQUIRE(st_whole.narrowed_merges == 0);
     REQUIRE(st_narrow.narrowed_merges > 0);
     REQUIRE(st_narrow.narrowed_merges <= st_narrow.forced_merges);
-    // Same sequence up to the first merge across the guard; there the narrowed one takes fewer.
+    // The same sequence until a forced merge whose disk would bend by more than 90 degrees; the
+    // narrowed one takes fewer members there.
     size_t first = 0;
-    while (first < h_whole.collapseCount() && leafConeDeg(h_whole, uint32_t(h_whole.leaf_count + first)) <= 60.0)
-      ++first;
+    while (first < h_whole.collapseCount() && sameCollapses(h_narrow, h_whole, first + 1)) ++first;
     REQUIRE(first < h_whole.collapseCount());
-    REQUIRE(sameCollapses(h_narrow, h_whole, first));
     const uint32_t node = uint32_t(h_whole.leaf_count + first);
+    CAPTURE(first, leafConeDeg(h_whole, node), leafConeDeg(h_narrow, node));
+    REQUIRE(leafConeDeg(h_whole, node) > 90.0);  // measured: 94.8 (step 697)
+    REQUIRE(leafConeDeg(h_narrow, node) <= 90.0);
     REQUIRE(h_narrow.childCount(node) < h_whole.childCount(node));
-    // Measured at 1% (24 disks): coverage 0.980 -> 0.986, geo rms 30% lower.
-    SurfelSetError e_narrow, e_whole;
+    // At 1% (24 disks), measured: whole coverage 0.980, geo rms 2.27e-2; the default (90
+    // degrees) 0.980, 2.17e-2; a limit at the guard's 60 degrees, which narrows the merges
+    // across an edge too, 0.986, 1.58e-2.
+    SimplifyConfig at_guard = narrow;
+    at_guard.forced_merge_deg = 60.f;
+    const SurfelHierarchy h_at_guard = run(cube, at_guard);
+    SurfelSetError e_narrow, e_whole, e_at_guard;
     MetricsOptions mo;
     mo.threads = 1;
     compareSurfelSets(e_narrow, cube, levelCloud(h_narrow, 0.01), mo);
     compareSurfelSets(e_whole, cube, levelCloud(h_whole, 0.01), mo);
-    CAPTURE(e_whole.coverage, e_narrow.coverage, e_whole.geo_rms, e_narrow.geo_rms);
-    REQUIRE(e_narrow.coverage > e_whole.coverage);
-    REQUIRE(e_narrow.geo_rms < 0.8 * e_whole.geo_rms);
+    compareSurfelSets(e_at_guard, cube, levelCloud(h_at_guard, 0.01), mo);
+    CAPTURE(e_whole.coverage, e_narrow.coverage, e_at_guard.coverage, e_whole.geo_rms, e_narrow.geo_rms,
+            e_at_guard.geo_rms);
+    REQUIRE(e_narrow.coverage >= e_whole.coverage);
+    REQUIRE(e_narrow.geo_rms < e_whole.geo_rms);
+    REQUIRE(e_at_guard.coverage > e_whole.coverage);
+    REQUIRE(e_at_guard.geo_rms < 0.8 * e_whole.geo_rms);
   }
   SECTION("two runs give bit-identical hierarchies, for any thread count") {
     const SurfelCloud s = stripedCube();
@@ -480,7 +483,7 @@ TEST_CASE("simplify: narrowed forced merges keep Spot and the Duck covered down 
   // Below about 2% of Spot (500 disks for the whole cow) every neighborhood left spans more
   // than the coverage guard's 60 degrees, so the last merges cross it. Whole, they fold legs,
   // ears and horns into disks that miss their back sides: coverage at 1% 0.986-0.996 by alpha
-  // (docs/algorithm.md "Narrow forced merges"). Narrowed, every alpha keeps 0.998 and more.
+  // (docs/algorithm.md "Narrow forced merges"). Narrowed, every alpha keeps 0.996 and more.
   FAS_REQUIRE_DATA("spot/spot_triangulated.obj");
   FAS_REQUIRE_DATA("duck/Duck.glb");
   auto load = [](const char* file, const char* texture) {
@@ -512,12 +515,12 @@ TEST_CASE("simplify: narrowed forced merges keep Spot and the Duck covered down 
       REQUIRE(e.coverage >= 0.995);
     }
   }
-  // Alpha 0, where whole forced merges did worst (measured: Spot 0.986 -> 0.9993 at 1%, geo rms
-  // 25% lower; the Duck 0.990 -> 0.9993).
+  // Alpha 0, where whole forced merges did worst (measured: Spot 0.986 -> 0.9989 at 1%, geo rms
+  // 12% lower; the Duck 0.990 -> 0.9993).
   for (const bool is_spot : {true, false}) {
     const SurfelCloud& cloud = is_spot ? spot : duck;
     SimplifyConfig narrow = cfgWith(CollapseOrder::Cost, 0.f), whole = narrow;
-    whole.narrow_forced_merges = false;
+    whole.forced_merge_deg = 0.f;
     const SurfelSetError e_narrow = errorsAt(cloud, run(cloud, narrow), 0.01);
     const SurfelSetError e_whole = errorsAt(cloud, run(cloud, whole), 0.01);
     INFO((is_spot ? "Spot" : "the Duck") << ": coverage whole " << e_whole.coverage << ", narrow "

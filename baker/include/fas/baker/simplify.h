@@ -75,13 +75,16 @@ struct SimplifyConfig {
   // keeps creases and the color edges along them), coarser ones stop running away (the Duck's
   // 5% level: 2.5x less geometric error). 1: from the first collapse.
   float guard_release_below = 0.1f;
-  // [Limit] bool. true (default; docs/algorithm.md "Narrow forced merges"): a merge across the
+  // [Limit] degrees, 0 or >= coverage_guard_deg (below it: as the guard's angle). Forced-merge
+  // limit (not in the paper; docs/algorithm.md "Narrow forced merges"): a merge across the
   // coverage guard that no other merge is left to precede (at the coarsest levels, where every
-  // neighborhood spans more than its angle) takes only the owner and the members most aligned
-  // with it, as many as keep the disk within the angle (at least one), instead of the whole
-  // neighborhood; the others stay live. false: the whole neighborhood (Spot's 1% level then
-  // covers 98-99.6% of the surface). Changes nothing while a merge within the guards is left.
-  bool narrow_forced_merges = true;
+  // neighborhood spans more than the guard's angle) and whose disk would differ from a
+  // descendant's normal by more than this takes only the owner and the members most aligned
+  // with it, as many as keep the disk within it (at least one); the others stay live. 90: no
+  // disk faces a surfel it replaces from behind where a smaller merge avoids it. 0: the whole
+  // neighborhood (Spot's 1% level then covers 98-99.6% of the surface). Changes nothing while
+  // a merge within the guards is left.
+  float forced_merge_deg = 90.f;
   // [Limit] bool. true (default): representative color by Eq. 9; false: area-weighted mean.
   bool visibility_color = true;
   // [Limit] >= 0. Worker threads for the neighbor search and the initial costs; 0 = hardware
@@ -108,7 +111,7 @@ struct SimplifyStats {
   uint64_t guard_releases = 0;         // merges across the coverage guard let through, or deferrals
                                        // ended, by guard_release
   uint64_t forced_merges = 0;          // deferred neighborhoods collapsed for want of another
-  uint64_t narrowed_merges = 0;        // ... of which narrow_forced_merges left members live
+  uint64_t narrowed_merges = 0;        // ... of which forced_merge_deg left members live
   uint64_t collapses_with_virtual = 0; // collapsed neighborhoods that still listed virtual members
   uint64_t removed_members = 0;        // live surfels replaced, over all collapses
   uint64_t virtual_rebuilds = 0;       // B_k rebuilt because all its members became virtual
