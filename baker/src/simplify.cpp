@@ -422,7 +422,7 @@ bool Simplifier::narrowForced(uint32_t i) {
     aligned_.push_back({std::acos(dot) + cone_[m], m});
   }
   std::sort(aligned_.begin(), aligned_.end());
-  // Grow the prefix while its disk stays within the guard: the owner and the first member at
+  // Grow the prefix while its disk stays within the limit: the owner and the first member at
   // least.
   size_t k = 1;
   auto take = [&](size_t count) {

@@ -297,8 +297,9 @@ TEST_CASE("simplify", "[simplify]") {
   }
   SECTION("a forced merge takes only the members aligned with its owner") {
     // The cube of the coverage-guard section: below 49 live surfels every neighborhood spans a
-    // crease or a corner, so each merge left crosses the guard. Narrowed, it merges the owner
-    // with the members closest to its normal instead of folding faces together.
+    // crease or a corner, so each merge left crosses the guard. One whose disk would turn more
+    // than 90 degrees from a leaf merges only the owner and the members closest to its normal
+    // instead of folding faces together.
     const SurfelCloud cube = test::makeCube(20, 1.f);
     SimplifyConfig narrow = cfgWith(CollapseOrder::Cost), whole = narrow;
     whole.forced_merge_deg = 0.f;
