@@ -37,6 +37,9 @@ const char* bakeUsage() {
          "                     precede and that would bend a disk more than D degrees takes only\n"
          "                     the surfels most aligned with its owner, 0..180, 0 = whole\n"
          "                     neighborhoods (default 90)\n"
+         "  --forced-merge-above R\n"
+         "                     ... while more than R times the input's surfels are left, [0, 1)\n"
+         "                     (default 0.01: the levels down to 1%; the forest's top stays wide)\n"
          "  --seed S           seed of the random choices, an unsigned integer (default 1)\n"
          "  --threads T        worker threads, 0 = all cores (default 0); output does not depend on it\n"
          "  --compress         EXT_meshopt_compression + KHR_mesh_quantization (glTF outputs)\n"
@@ -140,6 +143,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
     const bool takes_value = name == "--levels" || name == "--ratios" || name == "--alpha" || name == "--order" ||
                              name == "--coverage-guard" || name == "--size-guard" || name == "--guard-release" ||
                              name == "--guard-release-below" || name == "--forced-merge-limit" ||
+                             name == "--forced-merge-above" ||
                              name == "--seed" || name == "--threads" || name == "--texture" || name == "--report";
     const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
                          name == "--info" || name == "-h" || name == "--help" || name == "--version";
@@ -201,6 +205,11 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       if (!parseDouble(value, v) || v < 0.0 || v > 180.0)
         return fail("--forced-merge-limit: expected degrees from 0 (whole merges) to 180, got " + quoted(value));
       a.config.simplify.forced_merge_deg = float(v);
+    } else if (name == "--forced-merge-above") {
+      double v = 0;
+      if (!parseDouble(value, v) || !(v >= 0.0 && v < 1.0))
+        return fail("--forced-merge-above: expected a fraction of the input count in [0, 1), got " + quoted(value));
+      a.config.simplify.forced_merge_above = float(v);
     } else if (name == "--order") {
       if (value == "fas") a.config.simplify.order = CollapseOrder::Cost;
       else if (value == "random") a.config.simplify.order = CollapseOrder::Random;

@@ -106,6 +106,7 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   o["guard_release"] = c.simplify.guard_release;
   o["guard_release_below"] = c.simplify.guard_release_below;
   o["forced_merge_deg"] = c.simplify.forced_merge_deg;
+  o["forced_merge_above"] = c.simplify.forced_merge_above;
   o["threads"] = c.threads;
   o["compress"] = c.compress;
   o["error_tolerance_px"] = c.levels.error_tolerance_px;

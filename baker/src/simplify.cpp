@@ -172,6 +172,7 @@ class Simplifier {
   float guard_release_ = 0.f; // guard_release (0: off)
   double release_below_ = 0.0; // guard_release_below times the input count
   float forced_cone_ = 0.f;   // forced_merge_deg in radians, at least guard_cone_ (0: off)
+  double forced_above_ = 0.0; // forced_merge_above times the input count
   // Coverage-guard deferrals that guard_release may end, as a heap: the representative's
   // radius, smallest first (ties by node). An entry whose node is no longer deferred is
   // dropped; one whose node was deferred again since only ends that deferral early, and the
@@ -665,6 +666,7 @@ void Simplifier::run() {
   forced_cone_ = cfg_.forced_merge_deg > 0.f && guard_cone_ < INFINITY
                      ? std::max(guard_cone_, cfg_.forced_merge_deg * float(std::numbers::pi / 180.0))
                      : 0.f;
+  forced_above_ = double(cfg_.forced_merge_above) * double(n0_);
   live_count_ = double(n0_);
   live_area_ = 0.0;
   for (size_t k = 0; k < input.size(); ++k) live_area_ += double(input.radii[k]) * input.radii[k];
@@ -818,7 +820,7 @@ void Simplifier::run() {
       }
       if (guard_ && (alive_[i] & kDeferred)) {
         ++st_.forced_merges;
-        if (forced_cone_ > 0.f && narrowForced(i)) ++st_.narrowed_merges;
+        if (forced_cone_ > 0.f && live_count_ > forced_above_ && narrowForced(i)) ++st_.narrowed_merges;
       }
       collapse(i);
       if (!releases_.empty()) releaseDeferred();

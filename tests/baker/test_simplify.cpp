@@ -339,6 +339,25 @@ TEST_CASE("simplify", "[simplify]") {
     REQUIRE(e_narrow.geo_rms < e_whole.geo_rms);
     REQUIRE(e_at_guard.coverage > e_whole.coverage);
     REQUIRE(e_at_guard.geo_rms < 0.8 * e_whole.geo_rms);
+    // Only while more than 1% of the input is live (forced_merge_above): above the 1% level the
+    // merges are whole again, so the forest's top keeps its fan-out for the runtime's small cuts.
+    REQUIRE(defaultSimplifyConfig().forced_merge_above == 0.01f);
+    SimplifyConfig to_roots = narrow;
+    to_roots.forced_merge_above = 0.f;
+    SimplifyStats st_to_roots;
+    const SurfelHierarchy h_to_roots = run(cube, to_roots, &st_to_roots);
+    REQUIRE(st_to_roots.narrowed_merges > st_narrow.narrowed_merges);
+    size_t below = 0;  // collapses until at most 1% is live
+    for (size_t live = cube.size(); live > cube.size() / 100; ++below)
+      live -= h_narrow.childCount(uint32_t(h_narrow.leaf_count + below)) - 1;
+    REQUIRE(sameCollapses(h_to_roots, h_narrow, below));
+    auto fanOutAfter = [](const SurfelHierarchy& h, size_t from) {  // mean children per collapse
+      size_t children = 0;
+      for (size_t k = from; k < h.collapseCount(); ++k) children += h.childCount(uint32_t(h.leaf_count + k));
+      return double(children) / double(h.collapseCount() - from);
+    };
+    CAPTURE(below, fanOutAfter(h_narrow, below), fanOutAfter(h_to_roots, below));
+    REQUIRE(fanOutAfter(h_narrow, below) > fanOutAfter(h_to_roots, below));  // measured: 2.92, 2.28
   }
   SECTION("two runs give bit-identical hierarchies, for any thread count") {
     const SurfelCloud s = stripedCube();

@@ -31,10 +31,11 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE(r.args.config.simplify.guard_release == 0.5f);
     REQUIRE(r.args.config.simplify.guard_release_below == 0.1f);
     REQUIRE(r.args.config.simplify.forced_merge_deg == 90.f);
+    REQUIRE(r.args.config.simplify.forced_merge_above == 0.01f);
     REQUIRE_FALSE(r.args.config.compress);
   }
   SECTION("every flag maps onto the config, with a value after a space or '='") {
-    const auto r = parse({"--levels=3", "--alpha", "0.25", "--coverage-guard=0", "--size-guard", "6.5", "--guard-release=0.25", "--guard-release-below", "0.3", "--forced-merge-limit=120", "--order", "random", "--seed", "18446744073709551615",
+    const auto r = parse({"--levels=3", "--alpha", "0.25", "--coverage-guard=0", "--size-guard", "6.5", "--guard-release=0.25", "--guard-release-below", "0.3", "--forced-merge-limit=120", "--forced-merge-above", "0", "--order", "random", "--seed", "18446744073709551615",
                           "--threads=2", "--compress", "--texture", "t.png", "--report", "r.json", "-q", "in.obj", "out.gltf"});
     REQUIRE(r.ok);
     REQUIRE(r.args.config.levels.ratios == fas::defaultLevelRatios(3));
@@ -44,6 +45,7 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE(r.args.config.simplify.guard_release == 0.25f);
     REQUIRE(r.args.config.simplify.guard_release_below == 0.3f);
     REQUIRE(r.args.config.simplify.forced_merge_deg == 120.f);
+    REQUIRE(r.args.config.simplify.forced_merge_above == 0.f);
     REQUIRE(parse({"--forced-merge-limit", "0", "a.ply", "b.glb"}).args.config.simplify.forced_merge_deg == 0.f);
     REQUIRE(r.args.config.simplify.order == fas::CollapseOrder::Random);
     REQUIRE(r.args.config.simplify.seed == 18446744073709551615ull);
@@ -70,6 +72,7 @@ TEST_CASE("parseBakeArgs") {
              {"--guard-release", "-0.5"}, {"--guard-release", "17"}, {"--guard-release", "nan"}, {"--guard-release", "x"},
              {"--guard-release-below", "0"}, {"--guard-release-below", "1.5"}, {"--guard-release-below", "nan"},
              {"--forced-merge-limit", "-1"}, {"--forced-merge-limit", "181"}, {"--forced-merge-limit", "x"},
+             {"--forced-merge-above", "1"}, {"--forced-merge-above", "-0.1"}, {"--forced-merge-above", "nan"},
              {"--alpha", "0x1p-2"}, {"--ratios", "1,,0.5"}, {"--ratios", "0.5,1"}, {"--ratios", "1,0"},
              {"--order", "cost"}, {"--seed", "-3"}, {"--seed", "18446744073709551616"}, {"--threads", "99999"}}) {
       const auto r = parse({bad[0], bad[1], "a.ply", "b.glb"});

@@ -257,6 +257,7 @@ TEST_CASE("fas-bake bakes real models") {
     REQUIRE(j["options"]["guard_release"] == 0.5);
     REQUIRE(j["options"]["guard_release_below"] == Approx(0.1));
     REQUIRE(j["options"]["forced_merge_deg"] == 90.0);
+    REQUIRE(j["options"]["forced_merge_above"] == Approx(0.01));
     REQUIRE(j["hierarchy"]["narrowed_merges"].get<uint64_t>() <= j["hierarchy"]["forced_merges"].get<uint64_t>());
     uint64_t total = 0;
     for (const auto& f : j["output"]["files"]) {

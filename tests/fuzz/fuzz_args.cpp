@@ -82,6 +82,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!(release_below > 0.f && release_below <= 1.f)) broken("guard release start outside (0, 1]");
   const float forced = a.config.simplify.forced_merge_deg;
   if (!(forced >= 0.f && forced <= 180.f)) broken("forced-merge limit outside [0, 180] degrees");
+  const float forced_above = a.config.simplify.forced_merge_above;
+  if (!(forced_above >= 0.f && forced_above < 1.f)) broken("forced-merge floor outside [0, 1)");
   if (!(a.config.levels.error_tolerance_px > 0) || !(a.config.levels.reference_viewport_px > 0))
     broken("level settings not > 0");
   if (fas::cli::bakeUsage() == nullptr) broken("no usage text");

@@ -85,6 +85,11 @@ struct SimplifyConfig {
   // neighborhood (Spot's 1% level then covers 98-99.6% of the surface). Changes nothing while
   // a merge within the guards is left.
   float forced_merge_deg = 90.f;
+  // [Limit] [0, 1), a fraction of the input count. Forced merges are narrowed only while more
+  // surfels than this are live: the levels down to 1% keep their coverage, and the top of the
+  // forest above them keeps the whole merges' fan-out, which the runtime's small and budgeted
+  // cuts walk (narrowed there, Igea's 10k cut took 1.5x as long). 0: down to the roots.
+  float forced_merge_above = 0.01f;
   // [Limit] bool. true (default): representative color by Eq. 9; false: area-weighted mean.
   bool visibility_color = true;
   // [Limit] >= 0. Worker threads for the neighbor search and the initial costs; 0 = hardware
