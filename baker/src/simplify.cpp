@@ -129,6 +129,10 @@ class Simplifier {
   // The guards' test on collapsing i's live members (in members_): 0 when it may go, 1 when its
   // normal cone exceeds the coverage guard's limit, 2 when its disk exceeds the size guard's.
   int exceedsGuard(uint32_t i);
+  // pending_'s geometry and cone for the members in members_ (the fit collapse() would make),
+  // then, for a merge that goes ahead as node i, its Eq. 9 color (the step collapse() gives it).
+  void fitPending();
+  void colorPending(uint32_t i);
   // Whether guard_release lets a merge across the coverage guard's angle into a disk of
   // `radius` go ahead, with `rms` the rms radius of the live surfels. The same expression
   // decides in exceedsGuard and releaseDeferred, so a released neighborhood passes the test.
@@ -354,11 +358,8 @@ int Simplifier::exceedsGuard(uint32_t i) {
   // is judged again when it comes back, and most pops of a noisy scan are deferrals (the
   // office scan: 176,087 for 11,986 collapses, whose Eq. 9 samples were half the bake).
   gatherLive(members_, i);
-  Pending& r = pending_;
-  r.info = RepresentativeInfo{};
-  const RepresentativeOptions options = representativeOptions();
-  representativeGeometry(r.p, r.nrm, &r.r, &r.info, arrays(), members_.data(), members_.size(), options);
-  r.cone = coneOf(r.nrm);
+  fitPending();
+  const Pending& r = pending_;
   const double rms = std::sqrt(live_area_ / live_count_);
   int exceeds = 0;
   if (r.cone > guard_cone_) {
@@ -366,11 +367,24 @@ int Simplifier::exceedsGuard(uint32_t i) {
     else exceeds = 1;
   }
   if (!exceeds && size_guard_ > 0.f && double(r.r) > size_guard_ * rms) exceeds = 2;
-  r.node = exceeds ? kNone : i;
-  if (!exceeds)
-    representativeColor(r.c, &r.info, arrays(), members_.data(), members_.size(), r.p, r.nrm, r.r, options,
-                        out_.nodeCount() - n0_ + 1);
+  if (exceeds) pending_.node = kNone;
+  else colorPending(i);
   return exceeds;
+}
+
+void Simplifier::fitPending() {
+  Pending& r = pending_;
+  r.info = RepresentativeInfo{};
+  representativeGeometry(r.p, r.nrm, &r.r, &r.info, arrays(), members_.data(), members_.size(),
+                         representativeOptions());
+  r.cone = coneOf(r.nrm);
+}
+
+void Simplifier::colorPending(uint32_t i) {
+  Pending& r = pending_;
+  r.node = i;
+  representativeColor(r.c, &r.info, arrays(), members_.data(), members_.size(), r.p, r.nrm, r.r,
+                      representativeOptions(), out_.nodeCount() - n0_ + 1);
 }
 
 void Simplifier::releaseDeferred() {
@@ -393,22 +407,13 @@ void Simplifier::releaseDeferred() {
 
 bool Simplifier::narrowForced(uint32_t i) {
   gatherLive(members_, i);
-  Pending& r = pending_;
-  const RepresentativeOptions options = representativeOptions();
   const double rms = std::sqrt(live_area_ / live_count_);
   auto fit = [&] {
-    r.info = RepresentativeInfo{};
-    representativeGeometry(r.p, r.nrm, &r.r, &r.info, arrays(), members_.data(), members_.size(), options);
-    r.cone = coneOf(r.nrm);
-    return !(r.cone > forced_cone_) || releasable(r.r, rms);
-  };
-  auto keep = [&] {  // what collapse(i) uses, as after exceedsGuard
-    r.node = i;
-    representativeColor(r.c, &r.info, arrays(), members_.data(), members_.size(), r.p, r.nrm, r.r, options,
-                        out_.nodeCount() - n0_ + 1);
+    fitPending();
+    return !(pending_.cone > forced_cone_) || releasable(pending_.r, rms);
   };
   if (fit()) {  // within the limit (or put back by the size guard only, or released): whole
-    keep();
+    colorPending(i);  // what collapse(i) uses, as after exceedsGuard
     return false;
   }
   // The members by their angle to the owner's normal plus their own cone: a bound on the cone
@@ -435,7 +440,7 @@ bool Simplifier::narrowForced(uint32_t i) {
   if (take(1))
     while (k + 1 < aligned_.size() && take(k + 1)) ++k;
   if (members_.size() != k + 1) take(k);
-  keep();
+  colorPending(i);
   return k < aligned_.size();  // false for a pair: nothing to drop
 }
 
