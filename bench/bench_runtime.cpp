@@ -1,7 +1,9 @@
 // bench_runtime: time of the runtime's per-view selection, per query and per selected surfel,
 // next to a baseline measured in the same run (a linear pass writing the same number of
 // indices: the memory-bandwidth floor of producing the list). Target: <= 2 ns per selected
-// surfel on one core (a 300k cut in < 1 ms).
+// surfel on one core (a 300k cut in < 1 ms). The "memory floor" row is the time of a
+// sequential read of as many bytes as the cut's visited nodes occupy in whole cache lines of
+// the node arrays: about the least that reading them can cost on this machine.
 //
 // Hierarchies: a synthetic 10M-leaf binary hierarchy over a height-field grid (built here);
 // when the data folder is present, Igea as paper-style surfels (~1.07M, 4 per triangle) baked
@@ -202,6 +204,44 @@ double baselineTime(Buffers& b, uint32_t count) {
   });
 }
 
+// The bytes of the cache lines of the node arrays that a cut without culling must read: the
+// error, child count and first child (4 B each) and the bounds (16 B) of every visited node,
+// i.e. the roots and the children of every refined node (refined: the ancestors of the
+// selected nodes), counted as whole 64-byte lines. A lower bound of what the kernels read
+// (they load whole vectors from each run's start).
+uint64_t touchedLineBytes(const HierarchyView& v, const CutOutput& cut) {
+  std::vector<uint8_t> refined(v.node_count, 0), visited(v.node_count, 0);
+  for (uint32_t r = 0; r < v.root_count; ++r) visited[r] = 1;
+  for (uint32_t i = 0; i < cut.count; ++i)
+    for (uint32_t n = v.parent[cut.nodes[i]]; n != fas::rt::kNoNode && !refined[n]; n = v.parent[n]) refined[n] = 1;
+  for (uint32_t n = 0; n < v.node_count; ++n)
+    if (refined[n])
+      for (uint32_t c = v.first_child[n]; c < v.first_child[n] + v.child_count[n]; ++c) visited[c] = 1;
+  uint64_t small_lines = 0, bound_lines = 0;  // lines of one 4-byte array, of the bounds
+  uint64_t last_small = ~uint64_t(0), last_bound = ~uint64_t(0);
+  for (uint32_t n = 0; n < v.node_count; ++n) {
+    if (!visited[n]) continue;
+    if (n / 16 != last_small) last_small = n / 16, ++small_lines;
+    if (n / 4 != last_bound) last_bound = n / 4, ++bound_lines;
+  }
+  return 64 * (3 * small_lines + bound_lines);
+}
+
+// Memory floor: the best time of a sequential read of `bytes` (summing 64-bit words), from a
+// buffer of that size, so it comes from the same level of the cache hierarchy as the cut's
+// lines in the repeated runs: the least time any cut reading those lines can take here.
+double streamReadTime(uint64_t bytes) {
+  std::vector<uint64_t> buffer(std::max<uint64_t>(bytes / 8, 8), 1);
+  volatile uint64_t sink = 0;
+  return bestTime([&] {
+    uint64_t a = 0, b = 0, c = 0, d = 0;
+    const uint64_t* w = buffer.data();
+    const size_t n = buffer.size() / 4 * 4;
+    for (size_t i = 0; i < n; i += 4) a += w[i], b += w[i + 1], c += w[i + 2], d += w[i + 3];
+    sink = a + b + c + d;
+  });
+}
+
 // Pixel threshold giving a cut of about `target` nodes from `eye` (bisection in log space).
 float thresholdFor(Buffers& b, const HierarchyView& v, ViewParams p, uint32_t target) {
   float lo = 1e-4f, hi = 1e4f;
@@ -248,6 +288,12 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
                   base * 1e9 / std::max(n, 1u), per / (base * 1e9 / std::max(n, 1u)));
     };
     row("from roots", bestTime([&] { runCut(b, v, p, false); }), n, ref.visited);
+    {
+      const uint64_t line_bytes = touchedLineBytes(v, ref);
+      row("memory floor", streamReadTime(line_bytes), n, ref.visited);
+      std::printf("%-9s (a read of the %.1f MB of node-array lines the cut touches, %.1f B per selected surfel)\n", "",
+                  double(line_bytes) / 1e6, double(line_bytes) / std::max(n, 1u));
+    }
     if (fas::rt::selectKernel() == fas::rt::SelectKernel::Avx512) {  // the AVX2 kernel, for the ratio
       fas::rt::setSelectKernelLimit(fas::rt::SelectKernel::Avx2);
       row("from roots, AVX2", bestTime([&] { runCut(b, v, p, false); }), n, ref.visited);
