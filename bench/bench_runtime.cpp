@@ -331,8 +331,13 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
         path[f].camera_position[0] = e.x, path[f].camera_position[1] = e.y, path[f].camera_position[2] = e.z;
       }
       // The path is run three times and each mode's best pass is kept (shared machine); then
-      // again with parents and morph factors (what a pop-free renderer asks for every frame).
-      for (const bool morph : {false, true}) {
+      // again with parents and morph factors (what a pop-free renderer asks for every frame),
+      // and with a budget of the cut's size under a 4x finer threshold (binding every frame,
+      // as "budget (binding)": the coherent call carries the bucket where it stopped).
+      for (int mode = 0; mode < 3; ++mode) {
+        const bool morph = mode == 1, budget = mode == 2;
+        if (budget)
+          for (ViewParams& q : path) q.pixel_error = p.pixel_error * 0.25f, q.surfel_budget = n;
         double t_roots = 1e30, t_coherent = 1e30;
         uint64_t selected = 0, visited_roots = 0, visited_coherent = 0;
         for (int pass = 0; pass < 3; ++pass) {
@@ -352,7 +357,7 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
             pass_coherent += CpuClock::now() - a;
             visited_coherent += co.visited;
             selected += co.count;
-            if (co.count != ro.count) {
+            if (co.count != ro.count || co.threshold != ro.threshold) {
               std::fprintf(stderr, "bench_runtime: coherent cut differs from the from-roots cut\n");
               std::exit(1);
             }
@@ -361,11 +366,12 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
           t_coherent = std::min(t_coherent, pass_coherent);
         }
         const uint32_t avg = uint32_t(selected / (frames - 1));
-        row(morph ? "moving + morph, roots" : "moving, from roots", t_roots / (frames - 1), avg,
-            uint32_t(visited_roots / (frames - 1)));
-        row(morph ? "moving + morph, coh." : "moving, coherent", t_coherent / (frames - 1), avg,
-            uint32_t(visited_coherent / (frames - 1)));
-        std::printf("%-9s coherent speedup %.2fx%s\n", "", t_roots / t_coherent, morph ? " (with morph)" : "");
+        row(morph ? "moving + morph, roots" : budget ? "moving + budget, roots" : "moving, from roots",
+            t_roots / (frames - 1), avg, uint32_t(visited_roots / (frames - 1)));
+        row(morph ? "moving + morph, coh." : budget ? "moving + budget, coh." : "moving, coherent",
+            t_coherent / (frames - 1), avg, uint32_t(visited_coherent / (frames - 1)));
+        std::printf("%-9s coherent speedup %.2fx%s\n", "", t_roots / t_coherent,
+                    morph ? " (with morph)" : budget ? " (binding budget)" : "");
       }
     }
   }

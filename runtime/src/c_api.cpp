@@ -81,6 +81,7 @@ CutState toCpp(const fas_cut_state& c) {
   s.threshold = c.threshold;
   s.has_planes = c.has_planes;
   for (int k = 0; k < 24; ++k) s.planes[k] = c.planes[k];
+  s.budget_bucket = c.budget_bucket;
   return s;
 }
 
@@ -97,6 +98,7 @@ void fromCpp(fas_cut_state& c, const CutState& s) {
   c.threshold = s.threshold;
   c.has_planes = s.has_planes;
   for (int k = 0; k < 24; ++k) c.planes[k] = s.planes[k];
+  c.budget_bucket = s.budget_bucket;
 }
 
 }  // namespace

@@ -264,6 +264,8 @@ FAS_RT_TARGET void bucketPass256(BucketPass& s, const HierarchyView& v, const Pr
   const __m256i top_bits = _mm256_set1_epi32(int(s.top_bits));
   const __m256i last_bucket = _mm256_set1_epi32(int(s.bucket_count - 1));
   alignas(32) uint32_t bucket_of[8], growth_of[8], lanes_out[8];
+  alignas(32) float keys_out[8];
+  float* const keys = s.keys;
 
   while (cur_count) {
     uint32_t next_count = 0;
@@ -276,9 +278,10 @@ FAS_RT_TARGET void bucketPass256(BucketPass& s, const HierarchyView& v, const Pr
         // Buckets of the nodes to refine (projected() and bucketIndex()), in node order.
         unsigned refined = 0, pending = 0;
         __m256i bucket = k.zero_i;
+        __m256 proj = _mm256_setzero_ps();  // in the lanes' order, as n.el
         if (n.refine) {
           const __m256 dist = _mm256_max_ps(k.min_distance, _mm256_sub_ps(_mm256_sqrt_ps(n.d2), n.r));
-          const __m256 proj = _mm256_div_ps(_mm256_mul_ps(n.el, k.scale), dist);
+          proj = _mm256_div_ps(_mm256_mul_ps(n.el, k.scale), dist);
           const __m256i bits = _mm256_castps_si256(proj);
           __m256i lb = _mm256_min_epu32(_mm256_srli_epi32(_mm256_sub_epi32(top_bits, bits), int(kBucketShift)), last_bucket);
           const __m256i at_top = _mm256_cmpeq_epi32(_mm256_max_epu32(bits, top_bits), bits);  // bits >= top_bits
@@ -314,18 +317,35 @@ FAS_RT_TARGET void bucketPass256(BucketPass& s, const HierarchyView& v, const Pr
             const __m256i at_cap = _mm256_cmpeq_epi32(bucket, _mm256_set1_epi32(int(cap)));
             const __m256i tagged = _mm256_or_si256(index, _mm256_and_si256(at_cap, k.flag));
             const __m256i packed = _mm256_permutevar8x32_epi32(tagged, compressPermutation(pending));
+            // Their proj beside them (in node order first, as the bucket).
+            const __m256 packed_keys = _mm256_permutevar8x32_ps(_mm256_permutevar8x32_ps(proj, to_nodes),
+                                                                compressPermutation(pending));
             if (top >= count + 8) {  // lane 7 - j holds the j-th pending node: stored at top - 1 - j
               _mm256_storeu_si256(reinterpret_cast<__m256i*>(nodes + top - 8),
                                   _mm256_permutevar8x32_epi32(packed, reversed));
+              _mm256_storeu_ps(keys + top - 8, _mm256_permutevar8x32_ps(packed_keys, reversed));
             } else {
               _mm256_store_si256(reinterpret_cast<__m256i*>(lanes_out), packed);
-              for (uint32_t j = 0; j < pending_count; ++j) nodes[top - 1 - j] = lanes_out[j];
+              _mm256_store_ps(keys_out, packed_keys);
+              for (uint32_t j = 0; j < pending_count; ++j) {
+                nodes[top - 1 - j] = lanes_out[j];
+                keys[top - 1 - j] = keys_out[j];
+              }
             }
             top -= pending_count;
           }
         }
         if (refined) appendChildren8(k, n, refined, next, next_count);
         if (kCountPass) lowerCap(s, cap, grown, check_at);
+        if (!kCountPass && s.verify && refined) {
+          _mm256_store_si256(reinterpret_cast<__m256i*>(growth_of), _mm256_sub_epi32(n.cc, one));
+          for (unsigned m = refined; m; m &= m - 1) grown += growth_of[__builtin_ctz(m)];
+          if (grown > s.budget) {  // cap is past the bucket where the budget can stop
+            s.aborted = true;
+            s.visited += visited;
+            return;
+          }
+        }
       }
     }
     Range* swap = cur;

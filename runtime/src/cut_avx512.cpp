@@ -403,6 +403,8 @@ FAS_RT_TARGET void bucketPass512(BucketPass& s, const HierarchyView& v, const Pr
   const __m512i last_bucket = _mm512_set1_epi32(int(s.bucket_count - 1));
   const __m512i one = _mm512_set1_epi32(1);
   alignas(64) uint32_t bucket_of[16], growth_of[16], lanes_out[16];
+  alignas(64) float keys_out[16];
+  float* const keys = s.keys;
 
   while (cur_count) {
     uint32_t next_count = 0;
@@ -416,9 +418,10 @@ FAS_RT_TARGET void bucketPass512(BucketPass& s, const HierarchyView& v, const Pr
         // Buckets of the nodes to refine (projected() and bucketIndex()).
         __mmask16 refined = 0, pending = 0;
         __m512i bucket = _mm512_setzero_si512();
+        __m512 proj = k.zero;
         if (n.refine) {
           const __m512 dist = _mm512_max_ps(k.min_distance, _mm512_sub_ps(_mm512_sqrt_ps(n.d2), n.r));
-          const __m512 proj = _mm512_div_ps(_mm512_mul_ps(n.e, k.scale), dist);
+          proj = _mm512_div_ps(_mm512_mul_ps(n.e, k.scale), dist);
           const __m512i bits = _mm512_castps_si512(proj);
           bucket = _mm512_min_epu32(_mm512_srli_epi32(_mm512_sub_epi32(top_bits, bits), int(kBucketShift)), last_bucket);
           bucket = _mm512_mask_mov_epi32(bucket, _mm512_cmpge_epu32_mask(bits, top_bits), _mm512_setzero_si512());
@@ -446,18 +449,32 @@ FAS_RT_TARGET void bucketPass512(BucketPass& s, const HierarchyView& v, const Pr
             const __mmask16 at_cap = _mm512_cmpeq_epi32_mask(bucket, _mm512_set1_epi32(int(cap)));
             const __m512i tagged = _mm512_or_si512(index, _mm512_maskz_mov_epi32(at_cap, k.flag));
             const __m512i down = _mm512_permutexvar_epi32(reversed, _mm512_maskz_compress_epi32(pending, tagged));
-            // Lane 15 - j holds the j-th pending node: stored at top - 1 - j.
+            const __m512 keys_down = _mm512_permutexvar_ps(reversed, _mm512_maskz_compress_ps(pending, proj));
+            // Lane 15 - j holds the j-th pending node: stored at top - 1 - j, its proj beside it.
             if (top >= count + 16) {
               _mm512_storeu_si512(nodes + top - 16, down);
+              _mm512_storeu_ps(keys + top - 16, keys_down);
             } else {  // next to the selected nodes: only the pending lanes
               _mm512_store_si512(lanes_out, down);
-              for (uint32_t j = 0; j < pending_count; ++j) nodes[top - 1 - j] = lanes_out[15 - j];
+              _mm512_store_ps(keys_out, keys_down);
+              for (uint32_t j = 0; j < pending_count; ++j) {
+                nodes[top - 1 - j] = lanes_out[15 - j];
+                keys[top - 1 - j] = keys_out[15 - j];
+              }
             }
             top -= pending_count;
           }
         }
         if (refined) appendChildren16(k, n, refined, next, next_count);
         if (kCountPass) lowerCap(s, cap, grown, check_at);
+        if (!kCountPass && s.verify && refined) {
+          grown += uint32_t(_mm512_mask_reduce_add_epi32(refined, _mm512_sub_epi32(n.cc, one)));
+          if (grown > s.budget) {  // cap is past the bucket where the budget can stop
+            s.aborted = true;
+            s.visited += visited;
+            return;
+          }
+        }
       }
     }
     Range* swap = cur;

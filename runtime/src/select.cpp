@@ -304,7 +304,7 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
       const uint32_t plain_visited = s == Status::Ok ? out.visited : 0;
       resetOutput(out, p);
       morph_written = false;
-      s = detail::cutWithBudget(out, v, p, params.surfel_budget, aligned);
+      s = detail::cutWithBudget(out, v, p, params.surfel_budget, aligned, state ? &state->budget_bucket : nullptr);
       out.visited += plain_visited;
     }
   } else {
@@ -427,7 +427,8 @@ uint32_t selectCutBound(const HierarchyView& view) { return view.leaf_count; }
 size_t selectScratchBound(const HierarchyView& view) {
   // Two level lists of leaf_count + kListSlack 8-byte ranges and a float beside each range
   // (MorphLists), or, for a binding budget, the trial list or heap and the bucket chunks (16
-  // bytes per leaf + 64); plus alignment slack.
+  // bytes per leaf + 64), and during its passes their level lists and the pending nodes'
+  // proj (20 bytes per leaf + 256); plus alignment slack.
   return (size_t(view.leaf_count) + detail::kListSlack) * 24 + 8;
 }
 

@@ -171,9 +171,15 @@ bool avx2Available();
 // (MorphLists).
 Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                         uint32_t limit, bool& over_limit, const MorphLists* morph);
-// The budgeted cut of select.h (budget.cpp): `scratch` holds at least 16 * leaf_count + 64
+// The budgeted cut of select.h (budget.cpp): `scratch` holds at least 20 * leaf_count + 256
 // bytes, 8-byte aligned. Returns Ok or BufferTooSmall (out.capacity).
-Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget, void* scratch);
+// `start_hint` (may be null; CutState::budget_bucket): in, a bucket to start the fast start
+// from, skipping its counting pass (the previous frame's stop: any value gives the same
+// cut); out, the bucket where this budget stopped, kNoBucket when it did not stop or the
+// fast start did not apply.
+constexpr uint32_t kNoBucket = 0xffffffffu;
+Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget, void* scratch,
+                     uint32_t* start_hint);
 
 // The same cut sixteen nodes at a time with AVX-512 (cut_avx512.cpp), bit-identical too.
 // Only call when avx512Available().
@@ -189,7 +195,11 @@ Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared
 //    each chunk of nodes, lowers cap once the growth could exceed the budget (firstOver);
 //  - else: selects the nodes that need no refinement (nodes[count++]) and puts the ones left
 //    pending at the top of the output (nodes[--top], in the order met), with kFlag when
-//    their bucket is cap itself.
+//    their bucket is cap itself, and each one's proj at the same index of `keys`. With `verify` it also sums child_count - 1 over the refined
+//    nodes and stops (sets `aborted`) after the chunk where the visible roots plus that sum
+//    exceed the budget: then the heap would not refine every bucket below cap, and cap is
+//    no start bucket (firstOver(cap) < cap). Until then count + (budget - top) stays within
+//    the budget, so the two ends never meet.
 constexpr uint32_t kBucketShift = 17;    // of the float bits: 2^(23 - 17) = 64 buckets per octave
 constexpr uint32_t kBucketCount = 2048;  // 32 octaves; smaller proj share the last bucket
 constexpr uint32_t kBucketGroup = 64;    // buckets per group_sum entry (an octave)
@@ -203,6 +213,9 @@ struct BucketPass {
   uint32_t* group_sum = nullptr;  // count pass: hist per group of kBucketGroup buckets
   uint32_t* nodes = nullptr;      // output pass
   uint32_t count = 0, top = 0;    // output pass
+  float* keys = nullptr;          // output pass: proj of the pending nodes, keys[i] for nodes[i]
+  bool verify = false;            // output pass: check that cap is a start bucket
+  bool aborted = false;           // output pass with verify: it is not (the output is unusable)
   uint32_t visited = 0;
 };
 

@@ -335,6 +335,11 @@ void select(Bytes& in, const HierarchyView& v) {
         }
       }
     } else if (s != Status::BadParams) broken("selectCut failed with enough memory", statusString(s));
+    // A budget through the coherent call starts where the previous frame's stopped (when that
+    // still holds): the same entries, threshold and flags as selectCut.
+    const bool budgeted = s == Status::Ok && params.surfel_budget != 0;
+    const auto expected = budgeted ? sortedEntries(out) : std::vector<std::array<uint32_t, 3>>{};
+    const CutOutput plain_out = out;
     CutOutput coherent = out;
     coherent.count = 0;
     const Status c = selectCutCoherent(coherent, state, v, params, scratch.data(), scratch.size());
@@ -342,6 +347,11 @@ void select(Bytes& in, const HierarchyView& v) {
       broken("selectCutCoherent and selectCut disagree on the status:",
              std::string(statusString(c)) + " vs " + statusString(s) + " (frame " + std::to_string(frame) + ")");
     if (c == Status::Ok) checkCut(v, coherent);
+    if (c == Status::Ok && budgeted &&
+        (sortedEntries(coherent) != expected || coherent.budget_limited != plain_out.budget_limited ||
+         coherent.budget_exceeded != plain_out.budget_exceeded ||
+         std::memcmp(&coherent.threshold, &plain_out.threshold, sizeof(float)) != 0))
+      broken("a budget through selectCutCoherent differs from selectCut's", "(frame " + std::to_string(frame) + ")");
     uint32_t level = 0;
     const Status l = selectLevel(&level, levels, v, params, sphere);
     if (l == Status::Ok && level >= v.level_count) broken("selectLevel picked a level that does not exist");

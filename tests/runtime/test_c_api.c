@@ -108,6 +108,13 @@ int fasCApiCheck(void) {
   params.pixel_error = 1e6f;
   CHECK(fas_select_cut_coherent(&out, &state, &view, &params, scratch, sizeof(scratch)) == FAS_OK);
   CHECK(out.count == 1 && nodes[0] == 0);
+  /* A budget keeps no front, only where it stopped (none here: three leaves take the plain heap). */
+  CHECK(state.budget_bucket == FAS_NO_NODE);
+  params.pixel_error = 1.f;
+  params.surfel_budget = 2;
+  CHECK(fas_select_cut_coherent(&out, &state, &view, &params, scratch, sizeof(scratch)) == FAS_OK);
+  CHECK(out.count == 2 && out.budget_limited && state.count == 0 && state.budget_bucket == FAS_NO_NODE);
+  params.surfel_budget = 0;
 
   fas_model_bounding_sphere(sphere, &view);
   CHECK(sphere[3] >= 3.f);

@@ -829,6 +829,91 @@ TEST_CASE("selectCut: a budget gives exactly the cut of one max-heap over all pe
   REQUIRE(limited_views > compared / 2);
 }
 
+TEST_CASE("selectCutCoherent: a budget starts at the previous frame's stop and still gives the heap's cut") {
+  // The coherent call keeps the bucket where the budget stopped (CutState::budget_bucket) and
+  // the next frame tries it first, skipping the counting pass when its output pass confirms
+  // that every earlier bucket fits. Paths of small steps (the stop stays or moves a bucket),
+  // jumps, budgets that shrink (the kept bucket is then past the stop: the check must fail)
+  // or grow, thresholds that change and frustums: every frame the heap's cut.
+  Rng rng{123};
+  const uint32_t count = 4000, large = 40000;
+  const RandomDisks disks = randomDisks(rng, count, 100.f);
+  const RandomDisks large_disks = randomDisks(rng, large, 300.f);
+  std::vector<fas::test::SyntheticHierarchy> hierarchies;
+  hierarchies.push_back(makeGridHierarchy(96, 80, 16, 4.f));
+  hierarchies.push_back(makeGridHierarchy(64, 64, 64, 0.f, false, 6));  // flat, one root: big buckets
+  hierarchies.push_back(makeGridHierarchy(64, 48, 4, 0.f));              // 192 roots
+  hierarchies.push_back(fas::test::makeKdHierarchy(disks.positions.data(), disks.radii.data(), count, 5, 12));
+  hierarchies.push_back(
+      fas::test::makeKdHierarchy(large_disks.positions.data(), large_disks.radii.data(), large, 5, 6));
+  std::vector<SelectKernel> kernels;
+  fas::rt::setSelectKernelLimit(SelectKernel::Avx512);
+  if (fas::rt::selectKernel() == SelectKernel::Avx512) kernels.push_back(SelectKernel::Avx512);
+  fas::rt::setSelectKernelLimit(SelectKernel::Avx2);
+  if (fas::rt::selectKernel() == SelectKernel::Avx2) kernels.push_back(SelectKernel::Avx2);
+  fas::rt::setSelectKernelLimit(SelectKernel::Avx512);
+  if (kernels.empty()) WARN("no AVX2 on this CPU: the budget has no fast start, the hint is not used");
+  kernels.push_back(SelectKernel::Scalar);
+  for (size_t h = 0; h < hierarchies.size(); ++h) {
+    const HierarchyView v = hierarchies[h].view();
+    std::vector<uint8_t> vscratch(fas::rt::validateScratchBound(v.node_count));
+    REQUIRE(fas::rt::validateHierarchy(v, vscratch.data(), vscratch.size()) == Status::Ok);
+    float sphere[4];
+    fas::rt::modelBoundingSphere(sphere, v);
+    for (const SelectKernel kernel : kernels) {
+      fas::rt::setSelectKernelLimit(kernel);
+      Buffers coherent(v), plain(v);
+      uint32_t frames = 0, hinted_frames = 0, fewer_visits = 0;
+      for (int path = 0; path < 6; ++path) {
+        const glm::vec3 dir = glm::normalize(glm::vec3(rng.uniform(-1.f, 1.f), rng.uniform(-1.f, 1.f), 0.7f));
+        float distance = sphere[3] * rng.uniform(1.5f, 6.f);
+        uint32_t budget = uint32_t(float(v.leaf_count) * rng.uniform(0.01f, 0.3f)) + 1;
+        float pixel_error = std::exp(rng.uniform(-4.f, -1.f));
+        for (int f = 0; f < 40; ++f) {
+          distance *= f == 25 ? 0.6f : 0.996f;  // small steps towards the model, one jump
+          if (f == 15) budget = budget / 2 + 1;  // the kept bucket is past the new stop
+          if (f == 20) budget = budget * 3;
+          if (f == 30) pixel_error *= 0.5f;
+          const glm::vec3 eye = glm::vec3(sphere[0], sphere[1], sphere[2]) + dir * distance;
+          ViewParams p = params(eye.x, eye.y, eye.z, pixel_error);
+          p.surfel_budget = budget;
+          float planes[24];
+          if (path % 3 == 2) {
+            randomFrustum(rng, planes, eye, sphere);
+            p.frustum_planes = planes;
+          }
+          INFO("hierarchy " << h << ", kernel " << int(kernel) << ", path " << path << ", frame " << f
+                            << ", budget " << budget);
+          const uint32_t hint = coherent.state.budget_bucket;
+          const CutOutput c = coherent.coherent(v, p);
+          const CutOutput o = plain.cut(v, p);
+          const ReferenceBudgetCut r = referenceBudgetCut(v, p);
+          REQUIRE(coherent.sorted(c) == r.nodes);
+          REQUIRE(c.budget_limited == r.limited);
+          REQUIRE(c.budget_exceeded == r.exceeded);
+          REQUIRE(c.threshold == r.threshold);
+          REQUIRE(coherent.state.count == 0);  // a budget keeps no front
+          if (kernel == SelectKernel::Scalar) REQUIRE(coherent.state.budget_bucket == 0xffffffffu);
+          ++frames;
+          if (hint != 0xffffffffu && r.limited) {
+            ++hinted_frames;
+            if (c.visited < o.visited) ++fewer_visits;
+          }
+        }
+      }
+      INFO("hierarchy " << h << ", kernel " << int(kernel) << ": " << fewer_visits << " of " << hinted_frames
+                        << " hinted frames visited fewer nodes than selectCut, of " << frames);
+      // With a SIMD kernel most frames follow a binding one and start at its stop, visiting
+      // fewer nodes than the two passes from scratch.
+      if (kernel != SelectKernel::Scalar) {
+        REQUIRE(hinted_frames > frames / 2);
+        REQUIRE(fewer_visits > hinted_frames / 2);
+      }
+    }
+  }
+  fas::rt::setSelectKernelLimit(SelectKernel::Avx512);
+}
+
 TEST_CASE("selectCut: a budget keeps a child whose rounded proj exceeds its parent's") {
   // R (root) -> P, Q;  P -> C, D;  C -> two leaves. R's sphere is P's and its error twice P's,
   // so proj(P) is exactly proj(R) / 2, on a bucket boundary of the budgeted cut. C touches P's

@@ -91,6 +91,7 @@ typedef struct fas_cut_state {
   float scale, threshold;
   uint32_t has_planes;
   float planes[24];
+  uint32_t budget_bucket; /* where the last binding budget stopped, FAS_NO_NODE for none */
 } fas_cut_state;
 
 typedef struct fas_level_selector {

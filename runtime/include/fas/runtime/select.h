@@ -132,8 +132,11 @@ Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& pa
 // call starts from the previous frame's front (selected and culled nodes) and only refines or
 // coarsens where the rule changed. The result is the same node set as selectCut for the same
 // view when bounds are nested (see above; order may differ). Memory: cutStateBytes(view)
-// bytes, caller-owned, passed to initCutState. With a surfel budget this falls back to
-// selectCut (the budgeted cut is not a threshold cut of the previous frame) and resets the state.
+// bytes, caller-owned, passed to initCutState. With a surfel budget the front is not used
+// (the budgeted cut is not a threshold cut of the previous frame; the state is reset), but
+// the bucket of projected error where the budget stopped is kept: a budget that binds
+// starts there next frame and skips the first of its two passes over the hierarchy when
+// the stop has not moved (with the SIMD kernels; the cut is selectCut's either way).
 // With parents or morph factors asked for, every selected node's record is read each frame
 // anyway: the coherent update then gains little over selectCut (whose SIMD kernels write them
 // as they select), and on large cuts it is slower (docs/runtime.md).
@@ -155,6 +158,9 @@ struct CutState {
   float scale = 0.f, threshold = 0.f;
   uint32_t has_planes = 0;
   float planes[24] = {};
+  // Where the last binding budget stopped (a bucket of projected error below the largest
+  // root's), 0xffffffff for none: the next budgeted call tries it first.
+  uint32_t budget_bucket = 0xffffffffu;
 };
 // Slack: the decisions of a front entry (its own and its parent's: refine sphere
 // |c - eye| = e s / threshold + r and the frustum planes' signed distances) cannot change
