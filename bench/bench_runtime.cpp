@@ -231,14 +231,19 @@ uint64_t touchedLineBytes(const HierarchyView& v, const CutOutput& cut) {
 // buffer of that size, so it comes from the same level of the cache hierarchy as the cut's
 // lines in the repeated runs: the least time any cut reading those lines can take here.
 double streamReadTime(uint64_t bytes) {
-  std::vector<uint64_t> buffer(std::max<uint64_t>(bytes / 8, 8), 1);
+  std::vector<uint64_t> buffer(std::max<uint64_t>(bytes / 8, 16), 1);
   volatile uint64_t sink = 0;
   return bestTime([&] {
-    uint64_t a = 0, b = 0, c = 0, d = 0;
+    // Sixteen independent sums: fewer left the cached sizes short of the cache's bandwidth
+    // here (58 GB/s with four on 1 MB, 89 with sixteen; 32 GB/s from memory either way).
+    uint64_t acc[16] = {};
     const uint64_t* w = buffer.data();
-    const size_t n = buffer.size() / 4 * 4;
-    for (size_t i = 0; i < n; i += 4) a += w[i], b += w[i + 1], c += w[i + 2], d += w[i + 3];
-    sink = a + b + c + d;
+    const size_t n = buffer.size() / 16 * 16;
+    for (size_t i = 0; i < n; i += 16)
+      for (int k = 0; k < 16; ++k) acc[k] += w[i + k];
+    uint64_t total = 0;
+    for (const uint64_t a : acc) total += a;
+    sink = total;
   });
 }
 
