@@ -195,11 +195,12 @@ Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared
 //    each chunk of nodes, lowers cap once the growth could exceed the budget (firstOver);
 //  - else: selects the nodes that need no refinement (nodes[count++]) and puts the ones left
 //    pending at the top of the output (nodes[--top], in the order met), with kFlag when
-//    their bucket is cap itself, and each one's proj at the same index of `keys`. With `verify` it also sums child_count - 1 over the refined
-//    nodes and stops (sets `aborted`) after the chunk where the visible roots plus that sum
-//    exceed the budget: then the heap would not refine every bucket below cap, and cap is
-//    no start bucket (firstOver(cap) < cap). Until then count + (budget - top) stays within
-//    the budget, so the two ends never meet.
+//    their bucket is cap itself, and each one's proj at the same index of `keys`. With
+//    `verify` it also sums child_count - 1 over the refined nodes and stops (sets `aborted`)
+//    after the chunk where the visible roots plus that sum exceed the budget: then the heap
+//    would not refine every bucket below cap, and cap is no start bucket (firstOver(cap) <
+//    cap). Until then count + (budget - top) stays within the budget, so the two ends never
+//    meet.
 constexpr uint32_t kBucketShift = 17;    // of the float bits: 2^(23 - 17) = 64 buckets per octave
 constexpr uint32_t kBucketCount = 2048;  // 32 octaves; smaller proj share the last bucket
 constexpr uint32_t kBucketGroup = 64;    // buckets per group_sum entry (an octave)
