@@ -15,6 +15,12 @@ fas_set_warnings(splat_viewer)
 
 if(FAS_BUILD_TESTS)
   add_test(NAME "example: engine_integration" COMMAND engine_integration --leaves 65536 --frames 10)
+  add_test(NAME "example: engine_integration with a budget"
+           COMMAND engine_integration --leaves 65536 --frames 10 --budget 3000)
+  # The budget must bind on the near frames; a frame over it, or any error, fails the test
+  # (PASS_REGULAR_EXPRESSION alone would ignore the exit code).
+  set_tests_properties("example: engine_integration with a budget" PROPERTIES
+                       PASS_REGULAR_EXPRESSION "\\(budget\\)" FAIL_REGULAR_EXPRESSION "over the budget|frame [0-9]+: ")
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/splat_frames)
   add_test(NAME "example: splat_viewer frames" COMMAND splat_viewer --check --out ${CMAKE_CURRENT_BINARY_DIR}/splat_frames)
 endif()

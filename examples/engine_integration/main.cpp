@@ -12,7 +12,12 @@
 // fas::runtime is needed at run time. The camera flies from far to near; each frame prints the
 // level, the cut size and the time.
 //
-// Usage: engine_integration [--asset FILE] [--leaves N] [--frames F]
+// With --budget N the cut never holds more than N surfels (a point budget, as streaming
+// engines set): the threshold rises where the 1-pixel cut would exceed it, and the frames go
+// through selectCutCoherent, whose CutState keeps where the last budget stopped so that the
+// next frame starts there (docs/runtime.md, "Budget").
+//
+// Usage: engine_integration [--asset FILE] [--leaves N] [--frames F] [--budget N]
 
 #include <chrono>
 #include <cmath>
@@ -30,7 +35,7 @@
 #include <string>
 
 int main(int argc, char** argv) {
-  uint32_t leaves = 1u << 20, frames = 40;
+  uint32_t leaves = 1u << 20, frames = 40, budget = 0;
   std::string asset_path;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--asset") && i + 1 < argc) {
@@ -39,8 +44,9 @@ int main(int argc, char** argv) {
     }
     if (!std::strcmp(argv[i], "--leaves") && i + 1 < argc) leaves = uint32_t(std::strtoul(argv[++i], nullptr, 10));
     else if (!std::strcmp(argv[i], "--frames") && i + 1 < argc) frames = uint32_t(std::strtoul(argv[++i], nullptr, 10));
+    else if (!std::strcmp(argv[i], "--budget") && i + 1 < argc) budget = uint32_t(std::strtoul(argv[++i], nullptr, 10));
     else {
-      std::fprintf(stderr, "usage: engine_integration [--asset FILE] [--leaves N] [--frames F]\n");
+      std::fprintf(stderr, "usage: engine_integration [--asset FILE] [--leaves N] [--frames F] [--budget N]\n");
       return 1;
     }
   }
@@ -81,13 +87,21 @@ int main(int argc, char** argv) {
   std::vector<uint32_t> nodes(fas::rt::selectCutBound(view)), parents(nodes.size());
   std::vector<float> morph(nodes.size());
   std::vector<uint8_t> scratch(fas::rt::selectScratchBound(view));
+  // Frame-to-frame state of the budgeted cut (caller memory, sized once).
+  std::vector<uint32_t> state_memory(fas::rt::cutStateBytes(view) / sizeof(uint32_t) + 1);
+  fas::rt::CutState cut_state;
+  if (fas::rt::initCutState(cut_state, state_memory.data(), state_memory.size() * sizeof(uint32_t), view) !=
+      fas::rt::Status::Ok) {
+    std::fprintf(stderr, "initCutState failed\n");
+    return 2;
+  }
   fas::rt::LevelSelector level_state;
   float model_sphere[4];
   fas::rt::modelBoundingSphere(model_sphere, view);
   std::printf("asset: %u nodes, %u leaves, %u levels; model sphere radius %.1f\n", view.node_count,
               view.leaf_count, view.level_count, model_sphere[3]);
-  std::printf("%5s %10s %5s %10s %10s %8s %9s\n", "frame", "distance", "level", "level size", "cut", "mean t",
-              "ms/frame");
+  std::printf("%5s %10s %5s %10s %10s %8s %9s%s\n", "frame", "distance", "level", "level size", "cut", "mean t",
+              "ms/frame", budget ? "  threshold (px)" : "");
 
   // --- per frame -----------------------------------------------------------------------------
   for (uint32_t f = 0; f < frames; ++f) {
@@ -101,6 +115,7 @@ int main(int argc, char** argv) {
     params.fov_y = 1.0472f;
     params.viewport_height = 1080.f;
     params.pixel_error = 1.f;
+    params.surfel_budget = budget;  // 0: none
 
     const auto start = std::chrono::steady_clock::now();
     uint32_t level = 0;
@@ -113,18 +128,26 @@ int main(int argc, char** argv) {
     // From the roots: with morph factors every frame, the frame-coherent update
     // (selectCutCoherent with a CutState) gains little over this and is slower on large cuts;
     // it pays when only the nodes are needed (docs/runtime.md, "Parents and morph factors in
-    // the cut kernels").
-    const fas::rt::Status s = fas::rt::selectCut(out, view, params, scratch.data(), scratch.size());
+    // the cut kernels"). A budget that binds does pay for it: the state carries where it stopped.
+    const fas::rt::Status s =
+        budget ? fas::rt::selectCutCoherent(out, cut_state, view, params, scratch.data(), scratch.size())
+               : fas::rt::selectCut(out, view, params, scratch.data(), scratch.size());
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (s != fas::rt::Status::Ok) {
       std::fprintf(stderr, "frame %u: %s\n", f, fas::rt::statusString(s));
       return 3;
     }
+    if (budget && out.count > budget && !out.budget_exceeded) {
+      std::fprintf(stderr, "frame %u: %u surfels over the budget of %u\n", f, out.count, budget);
+      return 3;
+    }
     double mean_t = 0.0;  // the renderer draws lerp(parent, node, t) per node
     for (uint32_t i = 0; i < out.count; ++i) mean_t += morph[i];
     mean_t /= out.count ? out.count : 1;
-    std::printf("%5u %10.1f %5u %10u %10u %8.3f %9.3f\n", f, distance, level, view.level_size[level], out.count,
+    std::printf("%5u %10.1f %5u %10u %10u %8.3f %9.3f", f, distance, level, view.level_size[level], out.count,
                 mean_t, ms);
+    if (budget) std::printf("  %.3f%s", out.threshold, out.budget_limited ? " (budget)" : "");
+    std::printf("\n");
   }
   return 0;
 }
