@@ -318,10 +318,10 @@ struct Budgeted {
       const int64_t d = (upper - int64_t(floatBits(key))) >> (kBucketShift - kSliceBits);
       return uint32_t(std::clamp<int64_t>(d, 0, kSlices - 1));
     };
-    uint32_t start[kSlices + 1] = {};
-    for (uint32_t i = 0; i < heap_size; ++i) ++start[slice(heap[i].key) + 1];
-    for (uint32_t j = 1; j <= kSlices; ++j) start[j] += start[j - 1];
-    for (uint32_t i = 0; i < heap_size; ++i) schedule[start[slice(heap[i].key)]++] = heap[i].node;
+    uint32_t slice_begin[kSlices + 1] = {};  // 8 KB of stack
+    for (uint32_t i = 0; i < heap_size; ++i) ++slice_begin[slice(heap[i].key) + 1];
+    for (uint32_t j = 1; j <= kSlices; ++j) slice_begin[j] += slice_begin[j - 1];
+    for (uint32_t i = 0; i < heap_size; ++i) schedule[slice_begin[slice(heap[i].key)]++] = heap[i].node;
   }
 
   // Step 2 on bucket b, whose nodes are in the heap. Returns true when the budget stopped
