@@ -440,12 +440,11 @@ struct Budgeted {
       t.verify = true;
       bucketPass(t, false);
       visited += t.visited;
-      if (t.aborted) break;  // the budget stops before `start`
+      if (t.aborted) break;  // the budget stops before `start`; nothing was filed yet
       Status status = Status::Ok;
       if (finishFrom(start, t, status, false)) return status;
-      resetBuckets();  // it did not stop in `start`: try the next one
+      resetBuckets();  // it did not stop in `start`: try the next one, or start over
     }
-    resetBuckets();
 
     s.cap = bucket_count;
     // The histogram borrows the bucket heads: no bucket is in use before the passes end.

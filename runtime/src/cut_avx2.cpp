@@ -340,11 +340,7 @@ FAS_RT_TARGET void bucketPass256(BucketPass& s, const HierarchyView& v, const Pr
         if (!kCountPass && s.verify && refined) {
           _mm256_store_si256(reinterpret_cast<__m256i*>(growth_of), _mm256_sub_epi32(n.cc, one));
           for (unsigned m = refined; m; m &= m - 1) grown += growth_of[__builtin_ctz(m)];
-          if (grown > s.budget) {  // cap is past the bucket where the budget can stop
-            s.aborted = true;
-            s.visited += visited;
-            return;
-          }
+          if (verifyFails(s, grown, visited)) return;
         }
       }
     }

@@ -469,11 +469,7 @@ FAS_RT_TARGET void bucketPass512(BucketPass& s, const HierarchyView& v, const Pr
         if (kCountPass) lowerCap(s, cap, grown, check_at);
         if (!kCountPass && s.verify && refined) {
           grown += uint32_t(_mm512_mask_reduce_add_epi32(refined, _mm512_sub_epi32(n.cc, one)));
-          if (grown > s.budget) {  // cap is past the bucket where the budget can stop
-            s.aborted = true;
-            s.visited += visited;
-            return;
-          }
+          if (verifyFails(s, grown, visited)) return;
         }
       }
     }

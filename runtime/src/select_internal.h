@@ -265,6 +265,16 @@ inline void lowerCap(const BucketPass& s, uint32_t& cap, uint64_t grown, uint64_
   check_at = grown + s.budget / 32;
 }
 
+// The output pass's check with verify, after each chunk that refined nodes: true (with
+// `aborted` set and the pass's visits counted) once the visible roots plus the growth so far
+// exceed the budget, so cap is no start bucket and the pass stops.
+inline bool verifyFails(BucketPass& s, uint64_t grown, uint32_t visited) {
+  if (grown <= s.budget) return false;
+  s.aborted = true;
+  s.visited += visited;
+  return true;
+}
+
 void bucketPassAvx512(BucketPass& s, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                       bool count_pass);
 void bucketPassAvx2(BucketPass& s, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
