@@ -17,6 +17,7 @@
 // writeMorph as blends.
 // Budget: the fast-start passes (BucketPass, select_internal.h), with the cut's chunk
 // evaluation (evaluate8) and child-range append.
+// Coherent update: the copy of the front's kept entries (KeptCopy, select_internal.h).
 
 #include "select_internal.h"
 
@@ -40,6 +41,7 @@ Status cutFromRootsAvx2(CutOutput&, const HierarchyView&, const Prepared&, Range
   return Status::BadParams;
 }
 uint32_t writeMorphAvx2(CutOutput&, const HierarchyView&, const Prepared&) { return 0; }
+uint32_t copyKeptAvx2(const KeptCopy&, uint32_t i, uint32_t, uint32_t&, uint32_t&) { return i; }
 void bucketPassAvx2(BucketPass&, const HierarchyView&, const Prepared&, Range*, Range*, bool) {}
 
 #else
@@ -552,6 +554,51 @@ void bucketPassAvx2(BucketPass& s, const HierarchyView& v, const Prepared& p, Ra
                     bool count_pass) {
   if (count_pass) bucketPass256<true>(s, v, p, list_a, list_b);
   else bucketPass256<false>(s, v, p, list_a, list_b);
+}
+
+// The coherent update's copy of kept entries (KeptCopy, select_internal.h), eight at a time.
+FAS_RT_TARGET uint32_t copyKeptAvx2(const KeptCopy& c, uint32_t i, uint32_t end, uint32_t& fronts,
+                                    uint32_t& selected) {
+  const __m256 motion = _mm256_set1_ps(c.motion), zero = _mm256_setzero_ps();
+  const __m256i index_mask = _mm256_set1_epi32(int(kIndex)), flag = _mm256_set1_epi32(int(kFlag));
+  // n < node_count as a signed compare: n <= node_count - 1 (both below 2^31; node_count >= 1).
+  const __m256i last_node = _mm256_set1_epi32(int(c.view->node_count - 1));
+  uint32_t f = fronts, s = selected;
+  while (i + 8 <= end) {
+    if (i + kDueAhead + 8 <= c.in_count) {
+      const __m256 ahead = _mm256_sub_ps(_mm256_loadu_ps(c.in_slack + i + kDueAhead), motion);
+      for (uint32_t due = uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(ahead, zero, _CMP_NGT_UQ))); due; due &= due - 1) {
+        const uint32_t n = c.in_front[i + kDueAhead + uint32_t(__builtin_ctz(due))] & kIndex;
+        if (n < c.view->node_count) prefetchFrontNode(*c.view, n);
+      }
+    }
+    const __m256 left = _mm256_sub_ps(_mm256_loadu_ps(c.in_slack + i), motion);
+    const __m256i entry = loadu(c.in_front + i);
+    const __m256i in_range = _mm256_andnot_si256(
+        _mm256_cmpgt_epi32(_mm256_and_si256(entry, index_mask), last_node), _mm256_set1_epi32(-1));
+    const uint32_t ok = uint32_t(
+        _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(left, zero, _CMP_GT_OQ), _mm256_castsi256_ps(in_range))));
+    const uint32_t take = ok == 0xffu ? ok : (1u << __builtin_ctz(~ok)) - 1u;
+    const uint32_t chosen =
+        take & ~uint32_t(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_and_si256(entry, flag))));
+    // The front and the output have room for end - i >= 8 entries: whole vectors fit. Lanes
+    // past a stop are stored too; the entries that follow overwrite them (or they lie past the
+    // count).
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.front_out + f), entry);
+    _mm256_storeu_ps(c.slack_out + f, left);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.nodes_out + s),
+                        _mm256_permutevar8x32_epi32(entry, compressPermutation(chosen)));
+    f += uint32_t(__builtin_popcount(take));
+    s += uint32_t(__builtin_popcount(chosen));
+    if (take != 0xffu) {
+      i += uint32_t(__builtin_popcount(take));
+      break;
+    }
+    i += 8;
+  }
+  fronts = f;
+  selected = s;
+  return i;
 }
 
 #undef FAS_RT_INLINE

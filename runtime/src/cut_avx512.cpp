@@ -9,6 +9,7 @@
 // short runs can share a chunk (cutLevel512, evaluatePair16).
 // Also the budgeted cut's fast-start passes (BucketPass, select_internal.h), which share the
 // chunk evaluation (evaluate16) and the child-range append with the cut kernel.
+// And the coherent update's copy of kept entries (KeptCopy).
 
 #include "select_internal.h"
 
@@ -30,6 +31,7 @@ Status cutFromRootsAvx512(CutOutput&, const HierarchyView&, const Prepared&, Ran
   return Status::BadParams;
 }
 void bucketPassAvx512(BucketPass&, const HierarchyView&, const Prepared&, Range*, Range*, bool) {}
+uint32_t copyKeptAvx512(const KeptCopy&, uint32_t i, uint32_t, uint32_t&, uint32_t&) { return i; }
 
 #else
 
@@ -506,6 +508,49 @@ Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
+
+// The coherent update's copy of kept entries (KeptCopy, select_internal.h): the scalar loop's
+// test (slack - motion > 0 and index < node_count) on sixteen entries, the selected ones
+// packed with compress.
+FAS_RT_TARGET uint32_t copyKeptAvx512(const KeptCopy& c, uint32_t i, uint32_t end, uint32_t& fronts,
+                                      uint32_t& selected) {
+  const __m512 motion = _mm512_set1_ps(c.motion), zero = _mm512_setzero_ps();
+  const __m512i index_mask = _mm512_set1_epi32(int(kIndex)), flag = _mm512_set1_epi32(int(kFlag));
+  const __m512i node_count = _mm512_set1_epi32(int(c.view->node_count));
+  uint32_t f = fronts, s = selected;
+  while (i + 16 <= end) {
+    if (i + kDueAhead + 16 <= c.in_count) {
+      const __m512 ahead = _mm512_sub_ps(_mm512_loadu_ps(c.in_slack + i + kDueAhead), motion);
+      for (uint32_t due = uint32_t(_mm512_cmp_ps_mask(ahead, zero, _CMP_NGT_UQ)); due; due &= due - 1) {
+        const uint32_t n = c.in_front[i + kDueAhead + uint32_t(__builtin_ctz(due))] & kIndex;
+        if (n < c.view->node_count) prefetchFrontNode(*c.view, n);
+      }
+    }
+    const __m512 left = _mm512_sub_ps(_mm512_loadu_ps(c.in_slack + i), motion);
+    const __m512i entry = _mm512_loadu_si512(c.in_front + i);
+    const __mmask16 ok = _mm512_cmp_ps_mask(left, zero, _CMP_GT_OQ) &
+                         _mm512_cmplt_epu32_mask(_mm512_and_si512(entry, index_mask), node_count);
+    const __mmask16 take = ok == 0xffff ? ok : __mmask16((1u << __builtin_ctz(~uint32_t(ok))) - 1u);
+    const __mmask16 chosen = _mm512_mask_testn_epi32_mask(take, entry, flag);
+    // The front and the output have room for end - i >= 16 entries: whole vectors fit. Lanes
+    // past a stop are stored too; the entries that follow overwrite them (or they lie past the
+    // count).
+    _mm512_storeu_si512(c.front_out + f, entry);
+    _mm512_storeu_ps(c.slack_out + f, left);
+    _mm512_storeu_si512(c.nodes_out + s, _mm512_maskz_compress_epi32(chosen, entry));
+    f += uint32_t(__builtin_popcount(take));
+    s += uint32_t(__builtin_popcount(chosen));
+    if (take != 0xffff) {
+      i += uint32_t(__builtin_popcount(take));
+      break;
+    }
+    i += 16;
+  }
+  fronts = f;
+  selected = s;
+  return i;
+}
+
 #undef FAS_RT_INLINE
 #undef FAS_RT_TARGET
 #endif

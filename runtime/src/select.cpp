@@ -33,6 +33,7 @@ using detail::kFlag;
 using detail::kIndex;
 using detail::kPrefetchDistance;
 using detail::Prepared;
+using detail::prefetchFrontNode;
 using detail::prefetchNode;
 using detail::prefetchRange;
 using detail::Range;
@@ -65,15 +66,6 @@ Status prepare(Prepared& p, const ViewParams& params) {
     }
   }
   return Status::Ok;
-}
-
-// A front entry that is re-evaluated also reads its child count and its parent.
-inline void prefetchFrontNode(const HierarchyView& v, uint32_t n) {
-  prefetchNode(v, n);
-#if defined(__GNUC__) || defined(__clang__)
-  __builtin_prefetch(v.child_count + n);
-  __builtin_prefetch(v.parent + n);
-#endif
 }
 
 inline Eval evaluate(const Prepared& p, const HierarchyView& v, uint32_t n) {
@@ -526,6 +518,13 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
     const uint32_t ahead = in_front[i + kPrefetchDistance] & kIndex;
     if (ahead < node_count) prefetchFrontNode(v, ahead);
   };
+  // The fast path a vector at a time where a SIMD kernel runs; the scalar loop below finishes
+  // each run.
+  const SelectKernel kernel = selectKernel();
+  uint32_t (*const copy_kept)(const detail::KeptCopy&, uint32_t, uint32_t, uint32_t&, uint32_t&) =
+      kernel == SelectKernel::Avx512 ? detail::copyKeptAvx512
+      : kernel == SelectKernel::Avx2 ? detail::copyKeptAvx2
+                                     : nullptr;
   bool ok = true, bad_state = false;
   for (uint32_t i = 0; i < in_count && ok; ++i) {
     if (slack_ok) {
@@ -539,6 +538,10 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
       uint32_t* const front_out = co.front;
       float* const slack_out = co.slack;
       uint32_t* const nodes_out = out.nodes;
+      if (copy_kept) {
+        const detail::KeptCopy c{&v, in_front, in_slack, in_count, motion, front_out, slack_out, nodes_out};
+        i = copy_kept(c, i, end, fronts, selected);
+      }
       for (; i < end; ++i) {
         prefetchIfDue(i);
         const float left = in_slack[i] - motion;

@@ -280,6 +280,36 @@ void bucketPassAvx512(BucketPass& s, const HierarchyView& v, const Prepared& p, 
 void bucketPassAvx2(BucketPass& s, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                     bool count_pass);
 
+// A front entry that is re-evaluated reads its record, child count and parent index.
+inline void prefetchFrontNode(const HierarchyView& v, uint32_t n) {
+  prefetchNode(v, n);
+  prefetch(v.child_count + n);
+  prefetch(v.parent + n);
+}
+
+// The coherent update's fast path (selectCutCoherent): entries of the previous front are
+// copied as long as each has slack left (slack - motion > 0, the new slack) and a node index
+// below node_count; the selected ones (kFlag clear) also go to the output. A SIMD kernel
+// copies whole vectors of such entries and stops at the first vector with one that is not
+// (it copies that vector's entries before it) or when fewer than a vector are left; the
+// scalar loop goes on from there. It also prefetches the due entries kDueAhead entries
+// ahead, the ones the slow path will read the hierarchy for (prefetchFrontNode).
+struct KeptCopy {
+  const HierarchyView* view;
+  const uint32_t* in_front;
+  const float* in_slack;
+  uint32_t in_count;
+  float motion;
+  uint32_t* front_out;  // from `fronts` on
+  float* slack_out;
+  uint32_t* nodes_out;  // from `selected` on
+};
+constexpr uint32_t kDueAhead = 64;
+// Copies from entry i, at most end - i entries (which the front and the output have room
+// for from fronts and selected on); returns the first entry not copied.
+uint32_t copyKeptAvx512(const KeptCopy& c, uint32_t i, uint32_t end, uint32_t& fronts, uint32_t& selected);
+uint32_t copyKeptAvx2(const KeptCopy& c, uint32_t i, uint32_t end, uint32_t& fronts, uint32_t& selected);
+
 // writeMorph() of select.cpp (parents and/or morph factors) for the first out.count rounded
 // down to a multiple of 8 entries, bit-identical; returns how many it wrote.
 uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p);

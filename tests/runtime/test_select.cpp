@@ -562,6 +562,92 @@ TEST_CASE("selectCutCoherent") {
   }
 }
 
+TEST_CASE("selectCutCoherent: the SIMD copy of kept entries gives the scalar loop's output and state") {
+  struct RestoreSimd {
+    ~RestoreSimd() { fas::rt::setSelectSimd(true); }
+  } restore;
+  std::vector<SelectKernel> kernels{SelectKernel::Scalar};
+  for (const SelectKernel k : {SelectKernel::Avx512, SelectKernel::Avx2}) {
+    fas::rt::setSelectKernelLimit(k);
+    if (fas::rt::selectKernel() == k) kernels.push_back(k);
+  }
+  if (kernels.size() == 1) WARN("no SIMD kernel on this CPU or build: only the scalar loop runs");
+  const auto h = makeGridHierarchy(96, 80, 16, 4.f);
+  const HierarchyView v = h.view();
+  const float lo[3] = {0.f, 10.f, -20.f}, hi[3] = {60.f, 50.f, 20.f};
+  const auto box = fas::test::boxPlanes(lo, hi);
+  // Everything a frame leaves: status, output, visits, and the state's front and slacks.
+  struct Frame {
+    Status status;
+    uint32_t count, visited;
+    std::vector<uint32_t> nodes, front;
+    std::vector<float> slack;
+    bool guard_intact;
+  };
+  auto trace = [&](SelectKernel kernel) {
+    fas::rt::setSelectKernelLimit(kernel);
+    REQUIRE(fas::rt::selectKernel() == kernel);
+    Buffers b(v);
+    Rng rng{31};
+    float x = 48, y = 40, z = 40;
+    std::vector<Frame> frames;
+    for (int frame = 0; frame < 240; ++frame) {
+      // Small moves (most entries keep their slack, in runs longer than a vector), sometimes a
+      // jump; culling for a stretch (culled entries among the kept ones).
+      if (frame % 60 == 59) x = rng.uniform(0, 100), y = rng.uniform(0, 80), z = rng.uniform(5, 80);
+      x += rng.uniform(-0.05f, 0.05f), y += rng.uniform(-0.05f, 0.05f), z *= rng.uniform(0.995f, 1.003f);
+      ViewParams p = params(x, y, z);
+      if (frame >= 80 && frame < 160) p.frustum_planes = box.data();
+      CutOutput o = b.output(frame % 3 == 0);
+      const uint32_t guard = 0xdeadbeefu;
+      const bool corrupt = frame % 17 == 16 && b.state.count > 1, short_output = frame % 13 == 12;
+      if (corrupt)  // an index past the node array inside a run of kept entries
+        b.state.front[uint32_t(rng.uniform(0, float(b.state.count - 1)))] = v.node_count + uint32_t(rng.uniform(0, 9));
+      if (short_output) {  // an output shorter than the cut: the copy must stop at its end
+        o.capacity = uint32_t(rng.uniform(1, float(std::max(2u, b.state.count))));
+        std::fill(b.nodes.begin(), b.nodes.end(), guard);
+      }
+      Frame f;
+      f.status = fas::rt::selectCutCoherent(o, b.state, v, p, b.scratch.data(), b.scratch.size());
+      f.count = o.count, f.visited = o.visited;
+      f.nodes.assign(b.nodes.begin(), b.nodes.begin() + o.count);
+      f.front.assign(b.state.front, b.state.front + b.state.count);
+      if (b.state.slack_valid) f.slack.assign(b.state.slack, b.state.slack + b.state.count);  // else not computed yet
+      f.guard_intact = !short_output || std::all_of(b.nodes.begin() + o.capacity, b.nodes.end(),
+                                                    [&](uint32_t n) { return n == guard; });
+      if (f.status != Status::Ok) b.state.count = 0;
+      frames.push_back(std::move(f));
+    }
+    return frames;
+  };
+  const std::vector<Frame> reference = trace(SelectKernel::Scalar);
+  int bad_params = 0, too_small = 0, mostly_kept = 0;
+  for (const Frame& f : reference) {
+    bad_params += f.status == Status::BadParams;
+    too_small += f.status == Status::BufferTooSmall;
+    mostly_kept += f.status == Status::Ok && f.visited * 10 < f.count;
+  }
+  // The trace takes every branch of the copy: corrupted entries, short outputs, long kept runs.
+  CHECK(bad_params >= 5);
+  CHECK(too_small >= 5);
+  CHECK(mostly_kept >= 100);
+  for (size_t k = 1; k < kernels.size(); ++k) {
+    const std::vector<Frame> frames = trace(kernels[k]);
+    for (size_t i = 0; i < frames.size(); ++i) {
+      INFO("kernel " << uint32_t(kernels[k]) << ", frame " << i);
+      REQUIRE(frames[i].status == reference[i].status);
+      REQUIRE(frames[i].count == reference[i].count);
+      REQUIRE(frames[i].visited == reference[i].visited);
+      REQUIRE(frames[i].nodes == reference[i].nodes);
+      REQUIRE(frames[i].front == reference[i].front);
+      REQUIRE(frames[i].slack.size() == reference[i].slack.size());
+      REQUIRE((frames[i].slack.empty() ||
+               std::memcmp(frames[i].slack.data(), reference[i].slack.data(), 4 * frames[i].slack.size()) == 0));
+      REQUIRE(frames[i].guard_intact);
+    }
+  }
+}
+
 TEST_CASE("selectLevel") {
   const auto h = makeGridHierarchy(64, 64, 64, 0.f, false, 6);
   const HierarchyView v = h.view();

@@ -166,7 +166,8 @@ struct CutState {
 // |c - eye| = e s / threshold + r and the frustum planes' signed distances) cannot change
 // before the camera (or a plane, at fixed orientation) has moved that far, so an entry with
 // slack left is copied without touching the hierarchy. Frames with small motion and a fixed
-// view direction become a streaming copy of the front.
+// view direction become a streaming copy of the front (sixteen entries at a time with
+// AVX-512, eight with AVX2; the same output and state as the scalar loop, bit for bit).
 size_t cutStateBytes(const HierarchyView& view);
 Status initCutState(CutState& state, void* memory, size_t bytes, const HierarchyView& view);
 Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& view,
