@@ -18,6 +18,7 @@
 // buffers on 2 MB pages, as an engine can put them)
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -339,18 +340,41 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
       // again with parents and morph factors (what a pop-free renderer asks for every frame),
       // and with a budget of the cut's size under a 4x finer threshold (binding every frame,
       // as "budget (binding)": the coherent call carries the bucket where it stopped).
-      for (int mode = 0; mode < 3; ++mode) {
-        const bool morph = mode == 1, budget = mode == 2;
+      // Last, the camera also turns (0.1 degree per frame) with frustum culling: every plane's
+      // orientation changes each frame, no slack carries over, and the coherent call is the
+      // cut from the roots.
+      std::vector<std::array<float, 24>> turning_planes(frames);
+      for (int f = 0; f < frames; ++f) {
+        const glm::vec3 e(path[f].camera_position[0], path[f].camera_position[1], path[f].camera_position[2]);
+        const float a = glm::radians(0.1f * float(f));
+        const glm::vec3 d = c - e;
+        const glm::vec3 turned(d.x * std::cos(a) - d.y * std::sin(a), d.x * std::sin(a) + d.y * std::cos(a), d.z);
+        const glm::mat4 tvp = glm::perspective(p.fov_y, 16.f / 9.f, 0.01f * extent, 10.f * extent) *
+                              glm::lookAt(e, e + turned, glm::vec3(0, 0, 1));
+        fas::rt::frustumPlanesFromMatrix(turning_planes[f].data(), glm::value_ptr(tvp));
+      }
+      for (int mode = 0; mode < 4; ++mode) {
+        const bool morph = mode == 1, budget = mode == 2, turning = mode == 3;
         if (budget)
           for (ViewParams& q : path) q.pixel_error = p.pixel_error * 0.25f, q.surfel_budget = n;
-        double t_roots = 1e30, t_coherent = 1e30;
+        if (turning)
+          for (int f = 0; f < frames; ++f)
+            path[f].pixel_error = p.pixel_error, path[f].surfel_budget = 0,
+            path[f].frustum_planes = turning_planes[f].data();
+        double t_roots = 1e30, t_coherent = 1e30, t_first = 1e30;
+        uint32_t first_count = 0;
         uint64_t selected = 0, visited_roots = 0, visited_coherent = 0;
         for (int pass = 0; pass < 3; ++pass) {
           double pass_roots = 0.0, pass_coherent = 0.0;
           selected = visited_roots = visited_coherent = 0;
-          b.state.count = 0;
+          // The first frame from an empty state (it builds the front and its slacks), timed
+          // apart: what a camera cut or a restart costs.
+          fas::rt::initCutState(b.state, b.state_memory.data(), b.state_memory.size() * 4, v);
           CutOutput warm = b.output(morph);
+          const double w = CpuClock::now();
           fas::rt::selectCutCoherent(warm, b.state, v, path[0], b.scratch.data(), b.scratch.size());
+          t_first = std::min(t_first, CpuClock::now() - w);
+          first_count = warm.count;
           for (int f = 1; f < frames; ++f) {
             double a = CpuClock::now();
             const CutOutput ro = runCut(b, v, path[f], morph);
@@ -371,12 +395,15 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
           t_coherent = std::min(t_coherent, pass_coherent);
         }
         const uint32_t avg = uint32_t(selected / (frames - 1));
-        row(morph ? "moving + morph, roots" : budget ? "moving + budget, roots" : "moving, from roots",
-            t_roots / (frames - 1), avg, uint32_t(visited_roots / (frames - 1)));
-        row(morph ? "moving + morph, coh." : budget ? "moving + budget, coh." : "moving, coherent",
-            t_coherent / (frames - 1), avg, uint32_t(visited_coherent / (frames - 1)));
+        const char* const roots_name[] = {"moving, from roots", "moving + morph, roots", "moving + budget, roots",
+                                          "turning, from roots"};
+        const char* const coherent_name[] = {"moving, coherent", "moving + morph, coh.", "moving + budget, coh.",
+                                             "turning, coherent"};
+        row(roots_name[mode], t_roots / (frames - 1), avg, uint32_t(visited_roots / (frames - 1)));
+        row(coherent_name[mode], t_coherent / (frames - 1), avg, uint32_t(visited_coherent / (frames - 1)));
+        if (mode == 0) row("coherent, 1st frame", t_first, first_count, 0);
         std::printf("%-9s coherent speedup %.2fx%s\n", "", t_roots / t_coherent,
-                    morph ? " (with morph)" : budget ? " (binding budget)" : "");
+                    morph ? " (with morph)" : budget ? " (binding budget)" : turning ? " (turning, culled)" : "");
       }
     }
   }

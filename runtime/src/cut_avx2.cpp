@@ -565,13 +565,6 @@ FAS_RT_TARGET uint32_t copyKeptAvx2(const KeptCopy& c, uint32_t i, uint32_t end,
   const __m256i last_node = _mm256_set1_epi32(int(c.view->node_count - 1));
   uint32_t f = fronts, s = selected;
   while (i + 8 <= end) {
-    if (i + kDueAhead + 8 <= c.in_count) {
-      const __m256 ahead = _mm256_sub_ps(_mm256_loadu_ps(c.in_slack + i + kDueAhead), motion);
-      for (uint32_t due = uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(ahead, zero, _CMP_NGT_UQ))); due; due &= due - 1) {
-        const uint32_t n = c.in_front[i + kDueAhead + uint32_t(__builtin_ctz(due))] & kIndex;
-        if (n < c.view->node_count) prefetchFrontNode(*c.view, n);
-      }
-    }
     const __m256 left = _mm256_sub_ps(_mm256_loadu_ps(c.in_slack + i), motion);
     const __m256i entry = loadu(c.in_front + i);
     const __m256i in_range = _mm256_andnot_si256(
@@ -593,6 +586,16 @@ FAS_RT_TARGET uint32_t copyKeptAvx2(const KeptCopy& c, uint32_t i, uint32_t end,
     if (take != 0xffu) {
       i += uint32_t(__builtin_popcount(take));
       break;
+    }
+    // The due entries ahead, fetched only after a whole vector was copied: where they are
+    // dense the copy stops at each of them, and fetching here would repeat at every stop
+    // (the scalar loop's prefetch covers them).
+    if (i + kDueAhead + 8 <= c.in_count) {
+      const __m256 ahead = _mm256_sub_ps(_mm256_loadu_ps(c.in_slack + i + kDueAhead), motion);
+      for (uint32_t due = uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(ahead, zero, _CMP_NGT_UQ))); due; due &= due - 1) {
+        const uint32_t n = c.in_front[i + kDueAhead + uint32_t(__builtin_ctz(due))] & kIndex;
+        if (n < c.view->node_count) prefetchFrontNode(*c.view, n);
+      }
     }
     i += 8;
   }

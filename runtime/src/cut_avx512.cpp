@@ -519,13 +519,6 @@ FAS_RT_TARGET uint32_t copyKeptAvx512(const KeptCopy& c, uint32_t i, uint32_t en
   const __m512i node_count = _mm512_set1_epi32(int(c.view->node_count));
   uint32_t f = fronts, s = selected;
   while (i + 16 <= end) {
-    if (i + kDueAhead + 16 <= c.in_count) {
-      const __m512 ahead = _mm512_sub_ps(_mm512_loadu_ps(c.in_slack + i + kDueAhead), motion);
-      for (uint32_t due = uint32_t(_mm512_cmp_ps_mask(ahead, zero, _CMP_NGT_UQ)); due; due &= due - 1) {
-        const uint32_t n = c.in_front[i + kDueAhead + uint32_t(__builtin_ctz(due))] & kIndex;
-        if (n < c.view->node_count) prefetchFrontNode(*c.view, n);
-      }
-    }
     const __m512 left = _mm512_sub_ps(_mm512_loadu_ps(c.in_slack + i), motion);
     const __m512i entry = _mm512_loadu_si512(c.in_front + i);
     const __mmask16 ok = _mm512_cmp_ps_mask(left, zero, _CMP_GT_OQ) &
@@ -543,6 +536,16 @@ FAS_RT_TARGET uint32_t copyKeptAvx512(const KeptCopy& c, uint32_t i, uint32_t en
     if (take != 0xffff) {
       i += uint32_t(__builtin_popcount(take));
       break;
+    }
+    // The due entries ahead, fetched only after a whole vector was copied: where they are
+    // dense the copy stops at each of them, and fetching here would repeat at every stop
+    // (the scalar loop's prefetch covers them).
+    if (i + kDueAhead + 16 <= c.in_count) {
+      const __m512 ahead = _mm512_sub_ps(_mm512_loadu_ps(c.in_slack + i + kDueAhead), motion);
+      for (uint32_t due = uint32_t(_mm512_cmp_ps_mask(ahead, zero, _CMP_NGT_UQ)); due; due &= due - 1) {
+        const uint32_t n = c.in_front[i + kDueAhead + uint32_t(__builtin_ctz(due))] & kIndex;
+        if (n < c.view->node_count) prefetchFrontNode(*c.view, n);
+      }
     }
     i += 16;
   }

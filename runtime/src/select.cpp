@@ -264,6 +264,34 @@ void writeMorph(CutOutput& out, const HierarchyView& v, const Prepared& p) {
   }
 }
 
+// The slacks of a front made from the roots: for each entry what the coherent update's
+// emit() gives it, the smaller of its own and its parent's decision margin. The front is in
+// the cut's level order, so the records (the entry's, and its parent's, shared by siblings)
+// are read about in memory order; the next coherent call then starts incremental.
+void fillSlacks(float* slack, const uint32_t* front, uint32_t count, const HierarchyView& v, const Prepared& p) {
+  uint32_t parent_node = kNoNode;
+  float parent_margin = INFINITY;
+  for (uint32_t i = 0; i < count; ++i) {
+    if (i + kPrefetchDistance < count) prefetchNode(v, front[i + kPrefetchDistance] & kIndex);
+    const uint32_t n = front[i] & kIndex;
+    const uint32_t parent = v.parent[n];
+    if (parent != parent_node) {
+      parent_node = parent;
+      parent_margin = parent == kNoNode ? INFINITY : decisionMargin(p, v, parent);
+    }
+    slack[i] = std::min(decisionMargin(p, v, n), parent_margin);
+  }
+}
+
+// The view a CutState's front was made for (selectCutCoherent compares the next one with it).
+void rememberView(CutState& state, const Prepared& p) {
+  std::memcpy(state.eye, p.eye, sizeof(state.eye));
+  state.scale = p.scale;
+  state.threshold = p.threshold;
+  state.has_planes = p.cull ? 1u : 0u;
+  if (p.cull) std::memcpy(state.planes, p.planes, sizeof(state.planes));
+}
+
 Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const ViewParams& params,
                   void* scratch, size_t scratch_bytes) {
   Prepared p;
@@ -302,15 +330,31 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
   } else {
     uint32_t fronts = 0;
     bool over = false;  // never set without a limit
-    s = state ? cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over,
-                                   nullptr, morph_written)
-              : cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, detail::kNoLimit, over, morph,
-                                    morph_written);
+    // Without culling a front is the selected nodes in the cut's order, which the SIMD kernels
+    // give too; the front with culled nodes comes from the scalar loop.
+    const bool simd_front = state && !p.cull && out.capacity >= v.leaf_count && selectSimdActive();
+    if (state && !simd_front) {
+      s = cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over, nullptr,
+                             morph_written);
+    } else {
+      s = cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, detail::kNoLimit, over, morph,
+                              morph_written);
+      if (simd_front && s == Status::Ok) {
+        std::memcpy(state->spare, out.nodes, sizeof(uint32_t) * out.count);
+        fronts = out.count;
+      }
+    }
     if (state) {
       if (s == Status::Ok) {
         std::swap(state->front, state->spare);
         state->count = fronts;
-        state->slack_valid = 0;  // the next coherent call computes them
+        state->slack_valid = 0;
+        if (state->slack && state->spare_slack) {
+          fillSlacks(state->spare_slack, state->front, fronts, v, p);
+          std::swap(state->slack, state->spare_slack);
+          state->slack_valid = 1;
+        }
+        rememberView(*state, p);
       } else {
         state->count = 0;
       }
@@ -463,7 +507,7 @@ Status initCutState(CutState& state, void* memory, size_t bytes, const Hierarchy
 Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v,
                          const ViewParams& params, void* scratch, size_t scratch_bytes) {
   if (!state.front || !state.spare || state.capacity < v.leaf_count) return Status::BufferTooSmall;
-  if (state.count == 0 || state.count > state.capacity || params.surfel_budget)
+  if (state.count > state.capacity || params.surfel_budget)
     return selectImpl(out, &state, v, params, scratch, scratch_bytes);
 
   Prepared p;
@@ -474,25 +518,42 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   if (os != Status::Ok) return os;
 
   if (!state.slack || !state.spare_slack) return Status::BufferTooSmall;
-  // Motion since the slacks were computed: camera translation, and plane offsets at an
-  // unchanged orientation. Anything else invalidates them.
-  float motion = INFINITY;
-  const bool slack_ok = state.slack_valid != 0;
-  if (slack_ok && state.scale == p.scale && state.threshold == p.threshold &&
-      state.has_planes == uint32_t(p.cull)) {
+  // Motion since the previous call: camera translation, and plane offsets at an unchanged
+  // orientation (scale, threshold and plane normals). Slacks carry over only such motion.
+  bool same_orientation = state.scale == p.scale && state.threshold == p.threshold &&
+                          state.has_planes == uint32_t(p.cull);
+  float motion = 0.f;
+  if (same_orientation) {
     const float dx = p.eye[0] - state.eye[0], dy = p.eye[1] - state.eye[1], dz = p.eye[2] - state.eye[2];
     motion = std::sqrt(dx * dx + dy * dy + dz * dz);
     for (int i = 0; p.cull && i < 6; ++i) {
       const float* q = p.planes + 4 * i;
       const float* o = state.planes + 4 * i;
       if (q[0] != o[0] || q[1] != o[1] || q[2] != o[2]) {
-        motion = INFINITY;
+        same_orientation = false;
         break;
       }
       motion = std::max(motion, std::fabs(q[3] - o[3]));
     }
     motion = motion * (1.f + 1e-5f);
   }
+  // A changed orientation (a camera turning with frustum culling, a zoom, a new threshold)
+  // keeps nothing of the front, and re-evaluating it entry by entry costs 10-30 times a cut
+  // from the roots per node (scattered reads, the parents' records one after another). So
+  // such a frame is selectCut's (with its SIMD kernels), and the front is dropped; the state
+  // keeps the view. The first frame whose orientation is the previous one's builds a front
+  // again, with its slacks, and the frames after it are incremental. A state never used
+  // (scale 0) builds its front on the first call.
+  if (!same_orientation && state.scale != 0.f) {
+    state.count = 0;
+    state.slack_valid = 0;
+    const Status s = selectImpl(out, nullptr, v, params, scratch, scratch_bytes);
+    rememberView(state, p);
+    return s;
+  }
+  if (state.count == 0) return selectImpl(out, &state, v, params, scratch, scratch_bytes);
+  const bool slack_ok = state.slack_valid != 0;
+  if (!slack_ok) motion = INFINITY;  // every entry is re-evaluated (and gets its slack)
   void* aligned = alignUp(scratch, alignof(uint32_t), scratch_bytes);
   Coherent co{v, p, out, state.spare, 0, state.capacity, static_cast<uint32_t*>(aligned), v.leaf_count,
               state.spare_slack};
@@ -615,11 +676,7 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   std::swap(state.slack, state.spare_slack);
   state.count = co.fronts;
   state.slack_valid = 1;
-  std::memcpy(state.eye, p.eye, sizeof(state.eye));
-  state.scale = p.scale;
-  state.threshold = p.threshold;
-  state.has_planes = p.cull ? 1u : 0u;
-  if (p.cull) std::memcpy(state.planes, p.planes, sizeof(state.planes));
+  rememberView(state, p);
   writeMorph(out, v, p);
   return Status::Ok;
 }

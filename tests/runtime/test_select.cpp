@@ -496,6 +496,45 @@ TEST_CASE("selectCutCoherent") {
       REQUIRE(coherent.sorted(a) == roots.sorted(b));
     }
   }
+  SECTION("a turning camera gets the from-roots cut each frame; the update resumes once it holds still") {
+    const glm::mat4 proj = glm::perspective(0.9f, 1.5f, 0.5f, 500.f);
+    glm::vec3 eye(40, -30, 60);
+    auto view = [&](float yaw, float planes[24]) {
+      const glm::vec3 dir(std::sin(yaw) * 0.6f, std::cos(yaw) * 0.6f, -0.8f);
+      const glm::mat4 vp = proj * glm::lookAt(eye, eye + dir, glm::vec3(0, 0, 1));
+      fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
+      ViewParams p = params(eye.x, eye.y, eye.z, 1.f);
+      p.frustum_planes = planes;
+      return p;
+    };
+    float planes[24];
+    coherent.coherent(v, view(0.f, planes));
+    coherent.coherent(v, view(0.f, planes));  // a front with slacks
+    REQUIRE(coherent.state.slack_valid == 1);
+    for (int frame = 1; frame <= 30; ++frame) {  // turning: every plane's orientation changes
+      eye += glm::vec3(0.1f, 0.2f, -0.1f);
+      const ViewParams p = view(0.01f * float(frame), planes);
+      const CutOutput a = coherent.coherent(v, p);
+      const CutOutput b = roots.cut(v, p);
+      INFO("turning frame " << frame);
+      REQUIRE(coherent.sorted(a) == roots.sorted(b));
+      REQUIRE(a.visited == b.visited);  // the cut from the roots, not the front re-evaluated
+      REQUIRE(coherent.state.count == 0);
+    }
+    // Held still (only translating): a front, then its slacks, then incremental frames.
+    std::vector<uint32_t> visits;
+    for (int frame = 0; frame < 6; ++frame) {
+      eye += glm::vec3(0.002f, 0.f, 0.f);
+      const ViewParams p = view(0.3f, planes);
+      const CutOutput a = coherent.coherent(v, p);
+      const CutOutput b = roots.cut(v, p);
+      INFO("still frame " << frame);
+      REQUIRE(coherent.sorted(a) == roots.sorted(b));
+      visits.push_back(a.visited);
+    }
+    REQUIRE(coherent.state.slack_valid == 1);
+    for (size_t f = 3; f < visits.size(); ++f) REQUIRE(visits[f] * 10 < visits[0]);
+  }
   SECTION("a budget falls back to the from-roots cut and resets the state") {
     coherent.coherent(v, params(48, 40, 30));
     ViewParams p = params(48, 40, 30);

@@ -137,6 +137,12 @@ Status selectCut(CutOutput& out, const HierarchyView& view, const ViewParams& pa
 // the bucket of projected error where the budget stopped is kept: a budget that binds
 // starts there next frame and skips the first of its two passes over the hierarchy when
 // the stop has not moved (with the SIMD kernels; the cut is selectCut's either way).
+// Only translation carries over: a frame whose orientation differs from the previous one's
+// (scale, threshold, or the planes' normals: a camera turning with frustum culling, a zoom) is
+// selectCut's cut at selectCut's cost, and drops the front. The first frame at the previous
+// one's orientation builds the front again (from the roots, with its slacks: a few times
+// a plain cut) and the frames after it are incremental. A state never used builds its front
+// on the first call.
 // With parents or morph factors asked for, every selected node's record is read each frame
 // anyway: the coherent update then gains little over selectCut (whose SIMD kernels write them
 // as they select), and on large cuts it is slower (docs/runtime.md).
@@ -151,8 +157,8 @@ struct CutState {
   float* spare_slack = nullptr;
   uint32_t capacity = 0;        // entries of each buffer (the leaf count)
   uint32_t count = 0;           // 0 = empty: the next call starts from the roots
-  // The view the slacks were computed for; a change of threshold, scale or plane normals
-  // makes the next call re-evaluate every entry.
+  // The view of the last call; the slacks are valid for it. A change of threshold, scale or
+  // plane normals makes the next call a cut from the roots without a front.
   uint32_t slack_valid = 0;
   float eye[3] = {0.f, 0.f, 0.f};
   float scale = 0.f, threshold = 0.f;
