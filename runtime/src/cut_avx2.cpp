@@ -592,10 +592,7 @@ FAS_RT_TARGET uint32_t copyKeptAvx2(const KeptCopy& c, uint32_t i, uint32_t end,
     // (the scalar loop's prefetch covers them).
     if (i + kDueAhead + 8 <= c.in_count) {
       const __m256 ahead = _mm256_sub_ps(_mm256_loadu_ps(c.in_slack + i + kDueAhead), motion);
-      for (uint32_t due = uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(ahead, zero, _CMP_NGT_UQ))); due; due &= due - 1) {
-        const uint32_t n = c.in_front[i + kDueAhead + uint32_t(__builtin_ctz(due))] & kIndex;
-        if (n < c.view->node_count) prefetchFrontNode(*c.view, n);
-      }
+      prefetchDueEntries(c, i + kDueAhead, uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(ahead, zero, _CMP_NGT_UQ))));
     }
     i += 8;
   }

@@ -542,10 +542,7 @@ FAS_RT_TARGET uint32_t copyKeptAvx512(const KeptCopy& c, uint32_t i, uint32_t en
     // (the scalar loop's prefetch covers them).
     if (i + kDueAhead + 16 <= c.in_count) {
       const __m512 ahead = _mm512_sub_ps(_mm512_loadu_ps(c.in_slack + i + kDueAhead), motion);
-      for (uint32_t due = uint32_t(_mm512_cmp_ps_mask(ahead, zero, _CMP_NGT_UQ)); due; due &= due - 1) {
-        const uint32_t n = c.in_front[i + kDueAhead + uint32_t(__builtin_ctz(due))] & kIndex;
-        if (n < c.view->node_count) prefetchFrontNode(*c.view, n);
-      }
+      prefetchDueEntries(c, i + kDueAhead, _mm512_cmp_ps_mask(ahead, zero, _CMP_NGT_UQ));
     }
     i += 16;
   }
