@@ -292,8 +292,8 @@ inline void prefetchFrontNode(const HierarchyView& v, uint32_t n) {
 // below node_count; the selected ones (kFlag clear) also go to the output. A SIMD kernel
 // copies whole vectors of such entries and stops at the first vector with one that is not
 // (it copies that vector's entries before it) or when fewer than a vector are left; the
-// scalar loop goes on from there. It also prefetches the due entries kDueAhead entries
-// ahead, the ones the slow path will read the hierarchy for (prefetchFrontNode).
+// scalar loop goes on from there. After each whole vector it also prefetches the due entries
+// kDueAhead entries ahead, the ones the slow path will read the hierarchy for.
 struct KeptCopy {
   const HierarchyView* view;
   const uint32_t* in_front;
