@@ -552,8 +552,10 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
     return s;
   }
   if (state.count == 0) return selectImpl(out, &state, v, params, scratch, scratch_bytes);
+  // Every front this code builds has its slacks; a state whose slack_valid was cleared from
+  // outside gets each entry re-evaluated (and its slack) instead of trusting them.
   const bool slack_ok = state.slack_valid != 0;
-  if (!slack_ok) motion = INFINITY;  // every entry is re-evaluated (and gets its slack)
+  if (!slack_ok) motion = INFINITY;
   void* aligned = alignUp(scratch, alignof(uint32_t), scratch_bytes);
   Coherent co{v, p, out, state.spare, 0, state.capacity, static_cast<uint32_t*>(aligned), v.leaf_count,
               state.spare_slack};

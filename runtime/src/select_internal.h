@@ -305,19 +305,15 @@ struct KeptCopy {
   uint32_t* nodes_out;  // from `selected` on
 };
 constexpr uint32_t kDueAhead = 64;
+#if defined(__GNUC__) || defined(__clang__)  // as the SIMD kernels that call it
 // prefetchFrontNode for the entries first + j of the set bits j of `due`.
 inline void prefetchDueEntries(const KeptCopy& c, uint32_t first, uint32_t due) {
   for (; due; due &= due - 1) {
-#if defined(__GNUC__) || defined(__clang__)
     const uint32_t n = c.in_front[first + uint32_t(__builtin_ctz(due))] & kIndex;
-#else
-    uint32_t j = 0;
-    while (!((due >> j) & 1u)) ++j;
-    const uint32_t n = c.in_front[first + j] & kIndex;
-#endif
     if (n < c.view->node_count) prefetchFrontNode(*c.view, n);
   }
 }
+#endif
 // Copies from entry i, at most end - i entries (which the front and the output have room
 // for from fronts and selected on); returns the first entry not copied.
 uint32_t copyKeptAvx512(const KeptCopy& c, uint32_t i, uint32_t end, uint32_t& fronts, uint32_t& selected);

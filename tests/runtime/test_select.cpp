@@ -535,6 +535,16 @@ TEST_CASE("selectCutCoherent") {
     REQUIRE(coherent.state.slack_valid == 1);
     for (size_t f = 3; f < visits.size(); ++f) REQUIRE(visits[f] * 10 < visits[0]);
   }
+  SECTION("slacks marked invalid from outside are not trusted: every entry is re-evaluated") {
+    coherent.coherent(v, params(48, 40, 30));
+    coherent.coherent(v, params(48.01f, 40, 30));
+    const uint32_t entries = coherent.state.count;
+    coherent.state.slack_valid = 0;
+    const CutOutput a = coherent.coherent(v, params(48.02f, 40, 30));
+    REQUIRE(coherent.sorted(a) == roots.sorted(roots.cut(v, params(48.02f, 40, 30))));
+    REQUIRE(a.visited >= entries);
+    REQUIRE(coherent.state.slack_valid == 1);
+  }
   SECTION("a budget falls back to the from-roots cut and resets the state") {
     coherent.coherent(v, params(48, 40, 30));
     ViewParams p = params(48, 40, 30);
