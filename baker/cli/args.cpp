@@ -40,10 +40,17 @@ const char* bakeUsage() {
          "  --forced-merge-above R\n"
          "                     ... while more than R times the input's surfels are left, [0, 1)\n"
          "                     (default 0.01: the levels down to 1%; the forest's top stays wide)\n"
+         "  --plane-fit centers|disks\n"
+         "                     the plane of a merged disk: through the merged surfels' centers\n"
+         "                     (default) or of their whole disks, which tilts less on noisy scans\n"
          "  --seed S           seed of the random choices, an unsigned integer (default 1)\n"
          "  --threads T        worker threads, 0 = all cores (default 0); output does not depend on it\n"
          "  --compress         EXT_meshopt_compression + KHR_mesh_quantization (glTF outputs)\n"
          "  --texture PNG      texture image for an OBJ without .mtl\n"
+         "  --points           treat a mesh as a point set: its vertices only, normals and radii\n"
+         "                     estimated as for a scan\n"
+         "  --viewpoint X,Y,Z  sensor position of a single-view scan (e.g. 0,0,0 for a depth frame):\n"
+         "                     estimated normals face it instead of being propagated\n"
          "  --report FILE      write a JSON report (inputs, estimates, levels, timings, memory)\n"
          "  -q, --quiet        print nothing but errors\n"
          "  --info INPUT       print what is read and estimated from INPUT, without baking\n"
@@ -144,9 +151,10 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
                              name == "--coverage-guard" || name == "--size-guard" || name == "--guard-release" ||
                              name == "--guard-release-below" || name == "--forced-merge-limit" ||
                              name == "--forced-merge-above" ||
-                             name == "--seed" || name == "--threads" || name == "--texture" || name == "--report";
+                             name == "--seed" || name == "--threads" || name == "--texture" || name == "--report" ||
+                             name == "--viewpoint" || name == "--plane-fit";
     const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
-                         name == "--info" || name == "-h" || name == "--help" || name == "--version";
+                         name == "--info" || name == "--points" || name == "-h" || name == "--help" || name == "--version";
     if (!takes_value && !is_flag) return fail("unknown option " + quoted(name));
     if (is_flag && has_value) return fail(name + " takes no value");
     if (takes_value && !has_value) {
@@ -214,6 +222,10 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       if (value == "fas") a.config.simplify.order = CollapseOrder::Cost;
       else if (value == "random") a.config.simplify.order = CollapseOrder::Random;
       else return fail("--order: expected \"fas\" or \"random\", got " + quoted(value));
+    } else if (name == "--plane-fit") {
+      if (value == "centers") a.config.simplify.plane_of_disks = false;
+      else if (value == "disks") a.config.simplify.plane_of_disks = true;
+      else return fail("--plane-fit: expected \"centers\" or \"disks\", got " + quoted(value));
     } else if (name == "--seed") {
       uint64_t v = 0;
       if (!parseUnsigned(value, UINT64_MAX, v)) return fail("--seed: expected an unsigned integer, got " + quoted(value));
@@ -225,6 +237,22 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
     } else if (name == "--texture") {
       if (value.empty()) return fail("--texture: empty path");
       a.texture = value;
+    } else if (name == "--viewpoint") {
+      double xyz[3];
+      size_t start = 0;
+      int k = 0;
+      for (; k < 3; ++k) {
+        const size_t comma = value.find(',', start);
+        if ((comma == std::string::npos) != (k == 2)) break;
+        const std::string item = value.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        if (!parseDouble(item, xyz[k]) || !(std::fabs(xyz[k]) <= 3.0e38)) break;
+        start = comma + 1;
+      }
+      if (k != 3) return fail("--viewpoint: expected three numbers X,Y,Z, got " + quoted(value));
+      a.config.surfelize.has_viewpoint = true;
+      for (int c = 0; c < 3; ++c) a.config.surfelize.viewpoint[c] = float(xyz[c]);
+    } else if (name == "--points") {
+      a.config.surfelize.ignore_triangles = true;
     } else if (name == "--report") {
       if (value.empty()) return fail("--report: empty path");
       a.report_path = value;

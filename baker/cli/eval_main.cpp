@@ -47,6 +47,7 @@ void printUsage(FILE* f) {
                "  --no-images      skip the renders (no image PSNR/SSIM)\n"
                "  --texture PATH   texture for an OBJ without .mtl (as fas-bake)\n"
                "  --points         treat a mesh as its vertices only (as fas-bake --points)\n"
+               "  --viewpoint X,Y,Z  sensor position of a single-view scan (as fas-bake --viewpoint)\n"
                "  --threads N      worker threads (default: all cores); results do not depend on it\n"
                "  --help           this text\n");
 }
@@ -278,6 +279,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> positional;
   std::string report_dir, json_path, texture;
   bool points = false;
+  bool has_viewpoint = false;
+  float viewpoint[3] = {0.f, 0.f, 0.f};
   fas::EvaluateOptions options;
   uint32_t size = 256;
   for (int i = 1; i < argc; ++i) {
@@ -300,6 +303,15 @@ int main(int argc, char** argv) {
       texture = value("--texture");
     } else if (a == "--points") {
       points = true;
+    } else if (a == "--viewpoint") {
+      const char* v = value("--viewpoint");
+      char tail = 0;
+      if (std::sscanf(v, "%f,%f,%f%c", &viewpoint[0], &viewpoint[1], &viewpoint[2], &tail) != 3 ||
+          !std::isfinite(viewpoint[0]) || !std::isfinite(viewpoint[1]) || !std::isfinite(viewpoint[2])) {
+        std::fprintf(stderr, "fas-eval: --viewpoint must be three numbers X,Y,Z\n");
+        return kExitUsage;
+      }
+      has_viewpoint = true;
     } else if (a == "--no-images") {
       options.images = false;
     } else if (a == "--size") {
@@ -350,6 +362,8 @@ int main(int argc, char** argv) {
   fas::SurfelizeReport surfelize_report;
   fas::SurfelizeOptions surfelize_options;
   surfelize_options.ignore_triangles = points;
+  surfelize_options.has_viewpoint = has_viewpoint;
+  for (int c = 0; c < 3; ++c) surfelize_options.viewpoint[c] = viewpoint[c];
   surfelize_options.threads = options.threads;
   fas::surfelize(original, surfelize_report, model, surfelize_options);
   if (original.size() == 0) {

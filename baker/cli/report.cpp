@@ -107,6 +107,12 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   o["guard_release_below"] = c.simplify.guard_release_below;
   o["forced_merge_deg"] = c.simplify.forced_merge_deg;
   o["forced_merge_above"] = c.simplify.forced_merge_above;
+  o["plane_fit"] = c.simplify.plane_of_disks ? "disks" : "centers";
+  o["points"] = c.surfelize.ignore_triangles;
+  if (c.surfelize.has_viewpoint)
+    o["viewpoint"] = std::vector<double>{c.surfelize.viewpoint[0], c.surfelize.viewpoint[1], c.surfelize.viewpoint[2]};
+  else
+    o["viewpoint"] = nullptr;
   o["threads"] = c.threads;
   o["compress"] = c.compress;
   o["error_tolerance_px"] = c.levels.error_tolerance_px;

@@ -94,7 +94,8 @@ void tangentBasis(V3 n, V3& u, V3& v) {
 
 }  // namespace
 
-bool fitPlane(float out_point[3], float out_normal[3], const SurfelArrays& s, const uint32_t* members, size_t count) {
+bool fitPlane(float out_point[3], float out_normal[3], const SurfelArrays& s, const uint32_t* members, size_t count,
+              bool of_disks) {
   double wsum = 0.0;
   V3 c{0, 0, 0};
   for (size_t k = 0; k < count; ++k) {
@@ -112,6 +113,15 @@ bool fitPlane(float out_point[3], float out_normal[3], const SurfelArrays& s, co
     const double dv[3] = {d.x, d.y, d.z};
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) cov[a][b] += w * dv[a] * dv[b];
+    if (of_disks) {
+      // The disk's own second moment about its center: r^2 / 4 along every direction in its
+      // plane, none along its normal.
+      const V3 nj = load(s.normals + 3 * size_t(j));
+      const double nv[3] = {nj.x, nj.y, nj.z};
+      const double q = w * double(s.radii[j]) * s.radii[j] * 0.25;
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) cov[a][b] += q * ((a == b ? 1.0 : 0.0) - nv[a] * nv[b]);
+    }
   }
   store(out_point, c);
   V3 mean_n = weightedMeanNormal(s, members, count);
@@ -125,9 +135,10 @@ bool fitPlane(float out_point[3], float out_normal[3], const SurfelArrays& s, co
   const double scale = std::max(w[2], 0.0);
   V3 n;
   bool ok = true;
-  if (count < 3 || !(w[1] > 1e-9 * scale) || !(scale > 0.0)) {
-    // Degenerate: all centers on a line (two members always are) or at one point. Any plane
-    // containing the line fits exactly; take the one whose normal is closest to the mean normal.
+  if ((!of_disks && count < 3) || !(w[1] > 1e-9 * scale) || !(scale > 0.0)) {
+    // Degenerate: all centers on a line (two members always are) or at one point, and no disk
+    // extent to tell the planes through them apart. Any plane containing the line fits
+    // exactly; take the one whose normal is closest to the mean normal.
     ok = false;
     const V3 t{v[0][2], v[1][2], v[2][2]};  // the line direction (largest eigenvector)
     V3 m = scale > 0.0 ? mean_n - dot(mean_n, t) * t : mean_n;
@@ -243,7 +254,7 @@ void representativeGeometry(float out_p[3], float out_n[3], float* out_r, Repres
                             const SurfelArrays& s, const uint32_t* members, size_t count,
                             const RepresentativeOptions& options) {
   float c[3];
-  const bool ok = fitPlane(c, out_n, s, members, count);
+  const bool ok = fitPlane(c, out_n, s, members, count, options.plane_of_disks);
   if (info && !ok) info->degenerate_fit = true;
   representativePosition(out_p, s, members, count, c, out_n);
   *out_r = representativeRadius(s, members, count, out_p, out_n, options.literal_radius);

@@ -347,6 +347,7 @@ float Simplifier::coneOf(const float* normal) const {
 RepresentativeOptions Simplifier::representativeOptions() const {
   RepresentativeOptions ropt;
   ropt.literal_radius = cfg_.literal_radius;
+  ropt.plane_of_disks = cfg_.plane_of_disks;
   ropt.visibility_color = cfg_.visibility_color && has_color_;
   ropt.seed = cfg_.seed;
   return ropt;

@@ -87,6 +87,60 @@ TEST_CASE("fitPlane", "[representative]") {
   }
 }
 
+TEST_CASE("fitPlane of the disks", "[representative]") {
+  SECTION("adds each disk's extent to its center's moments, so noisy centers tilt the plane less") {
+    // Four unit disks facing +z whose centers lie on the plane z = 0.2 x (heights +-0.2 at
+    // x = +-1, as depth noise would put them). The centers' plane is that tilted plane; the
+    // disks add r^2 / 4 per disk along x and y. By hand (area weights 1, centroid 0):
+    // xx = 4 + 1, yy = 4 + 1, zz = 0.16, xz = 0.8, so n_x / n_z = -0.8 / (5 - l) with
+    // l = (5.16 - sqrt(4.84^2 + 4 * 0.64)) / 2, the smallest eigenvalue of the xz block.
+    SurfelCloud s;
+    for (const float y : {-1.f, 1.f})
+      for (const float x : {-1.f, 1.f}) test::pushSurfel(s, x, y, 0.2f * x, 0, 0, 1, 1.f);
+    float c[3], n_centers[3], n_disks[3];
+    const auto m = allOf(s);
+    REQUIRE(fitPlane(c, n_centers, arraysOf(s), m.data(), m.size()));
+    REQUIRE(n_centers[0] / n_centers[2] == Approx(-0.2).epsilon(1e-5));
+    REQUIRE(fitPlane(c, n_disks, arraysOf(s), m.data(), m.size(), true));
+    const double l = (5.16 - std::sqrt(4.84 * 4.84 + 4 * 0.64)) / 2;
+    REQUIRE(n_disks[0] / n_disks[2] == Approx(-0.8 / (5 - l)).epsilon(1e-5));  // -0.161: 9.2 degrees, not 11.3
+    REQUIRE(n_disks[1] == Approx(0.0).margin(1e-6));
+    REQUIRE(n_disks[2] > 0.f);
+    REQUIRE(std::sqrt(n_disks[0] * n_disks[0] + n_disks[1] * n_disks[1] + n_disks[2] * n_disks[2]) == Approx(1.0));
+    REQUIRE(c[0] == Approx(0.0).margin(1e-6));
+    REQUIRE(c[2] == Approx(0.0).margin(1e-6));
+  }
+  SECTION("two members are no degenerate fit: the disks tell the planes through their centers apart") {
+    SurfelCloud s;
+    test::pushSurfel(s, 0, 0, 0, 0, 0, 1, 1.f);
+    test::pushSurfel(s, 2, 0, 0, 0, 0, 1, 1.f);
+    float c[3], n[3];
+    const auto m = allOf(s);
+    REQUIRE(fitPlane(c, n, arraysOf(s), m.data(), m.size(), true));
+    REQUIRE(n[2] == Approx(1.0));
+    // A second disk tilted 60 degrees about y (the fallback's example above): the plane tilts
+    // a little towards it. By hand: xx = 2 + 0.25 + 0.0625, zz = 0.1875, xz = -0.25 * 0.866 * 0.5,
+    // so n_x / n_z = 0.10825 / (2.3125 - l) with l the xz block's smallest eigenvalue.
+    SurfelCloud t;
+    test::pushSurfel(t, 0, 0, 0, 0, 0, 1, 1.f);
+    test::pushSurfel(t, 2, 0, 0, 0.8660254f, 0, 0.5f, 1.f);
+    REQUIRE(fitPlane(c, n, arraysOf(t), m.data(), m.size(), true));
+    const double xx = 2.3125, zz = 0.1875, xz = -0.25 * 0.8660254 * 0.5;
+    const double l = (xx + zz - std::sqrt((xx - zz) * (xx - zz) + 4 * xz * xz)) / 2;
+    REQUIRE(n[0] / n[2] == Approx(-xz / (xx - l)).epsilon(1e-4));
+    REQUIRE(n[1] == Approx(0.0).margin(1e-6));
+  }
+  SECTION("falls back only for collinear disks tiny against their distance") {
+    SurfelCloud s;
+    test::pushSurfel(s, 0, 0, 0, 0, 0, 1, 1e-6f);
+    test::pushSurfel(s, 1, 0, 0, 0, 0, 1, 1e-6f);
+    float c[3], n[3];
+    const auto m = allOf(s);
+    REQUIRE_FALSE(fitPlane(c, n, arraysOf(s), m.data(), m.size(), true));
+    REQUIRE(n[2] == Approx(1.0));
+  }
+}
+
 TEST_CASE("representativePosition", "[representative]") {
   SECTION("weights the projected centers by |r_j^2 n_j . n_P| (Eq. 7)") {
     SurfelCloud s;

@@ -13,6 +13,7 @@
 #include "common/synthetic.h"
 #include "fas/baker/cut.h"
 #include "fas/baker/metrics.h"
+#include "fas/baker/representative.h"
 #include "fas/baker/simplify.h"
 #include "fas/baker/surfelize.h"
 #include "fas/formats/model_reader.h"
@@ -413,6 +414,51 @@ TEST_CASE("simplify", "[simplify]") {
     SimplifyStats st;
     run(s, cfgWith(CollapseOrder::Cost), &st);
     REQUIRE(st.color_normalizer == 0.f);
+  }
+}
+
+TEST_CASE("simplify: the plane of the disks on a noisy scan", "[simplify]") {
+  // A flat scan whose centers carry depth noise (heights uniform in +-0.3 spacing), normals
+  // facing +z as a scanner's smoothed estimate would: the centers' plane of a few members
+  // follows the noise, the disks' plane much less.
+  SurfelCloud s;
+  uint64_t state = 7;
+  for (int j = 0; j < 48; ++j)
+    for (int i = 0; i < 48; ++i) {
+      const double u = double(splitMix64(state) >> 11) * 0x1.0p-53;
+      test::pushSurfel(s, float(i), float(j), float(0.6 * u - 0.3), 0, 0, 1, 0.8f);
+    }
+  SimplifyConfig centers = cfgWith(CollapseOrder::Cost), disks = centers;
+  REQUIRE_FALSE(defaultSimplifyConfig().plane_of_disks);
+  disks.plane_of_disks = true;
+  const SurfelHierarchy h_centers = run(s, centers), h_disks = run(s, disks);
+  // Mean angle of the merged disks' normals from the plane's, over the cut at `ratio`.
+  auto meanTilt = [](const SurfelHierarchy& h, double ratio) {
+    std::vector<uint32_t> cut;
+    cutAfterCollapses(cut, h, collapsesForCount(h, size_t(std::lround(ratio * h.leaf_count))));
+    double sum = 0;
+    size_t merged = 0;
+    for (uint32_t n : cut) {
+      if (n < h.leaf_count) continue;
+      sum += std::acos(std::min(1.0, double(h.surfels.normals[3 * n + 2]))) * 180.0 / 3.14159265358979323846;
+      ++merged;
+    }
+    return merged ? sum / double(merged) : 0.0;
+  };
+  // Measured, mean tilt centers / disks: 12.1 / 7.6 degrees at 20%, 11.1 / 7.1 at 10%, 5.0 / 3.0
+  // at 5%. The geometric error, measured against the noisy centers themselves, which the
+  // centers' plane follows: 3-5% higher with the disks; coverage 1.0 either way.
+  MetricsOptions mo;
+  mo.threads = 1;
+  for (const double ratio : {0.2, 0.1, 0.05}) {
+    SurfelSetError e_centers, e_disks;
+    compareSurfelSets(e_centers, s, levelCloud(h_centers, ratio), mo);
+    compareSurfelSets(e_disks, s, levelCloud(h_disks, ratio), mo);
+    CAPTURE(ratio, meanTilt(h_centers, ratio), meanTilt(h_disks, ratio), e_centers.coverage, e_disks.coverage,
+            e_centers.geo_rms, e_disks.geo_rms);
+    REQUIRE(meanTilt(h_disks, ratio) < 0.7 * meanTilt(h_centers, ratio));
+    REQUIRE(e_disks.coverage >= e_centers.coverage);
+    REQUIRE(e_disks.geo_rms < 1.1 * e_centers.geo_rms);
   }
 }
 

@@ -33,6 +33,9 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE(r.args.config.simplify.forced_merge_deg == 90.f);
     REQUIRE(r.args.config.simplify.forced_merge_above == 0.01f);
     REQUIRE_FALSE(r.args.config.compress);
+    REQUIRE_FALSE(r.args.config.simplify.plane_of_disks);
+    REQUIRE_FALSE(r.args.config.surfelize.ignore_triangles);
+    REQUIRE_FALSE(r.args.config.surfelize.has_viewpoint);
   }
   SECTION("every flag maps onto the config, with a value after a space or '='") {
     const auto r = parse({"--levels=3", "--alpha", "0.25", "--coverage-guard=0", "--size-guard", "6.5", "--guard-release=0.25", "--guard-release-below", "0.3", "--forced-merge-limit=120", "--forced-merge-above", "0", "--order", "random", "--seed", "18446744073709551615",
@@ -54,6 +57,20 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE(r.args.texture == "t.png");
     REQUIRE(r.args.report_path == "r.json");
     REQUIRE(r.args.quiet);
+    const auto scan = parse({"--plane-fit=disks", "--points", "--viewpoint", "1.5,-2,3e2", "in.ply", "out.glb"});
+    REQUIRE(scan.ok);
+    REQUIRE(scan.args.config.simplify.plane_of_disks);
+    REQUIRE(scan.args.config.surfelize.ignore_triangles);
+    REQUIRE(scan.args.config.surfelize.has_viewpoint);
+    REQUIRE(scan.args.config.surfelize.viewpoint[0] == 1.5f);
+    REQUIRE(scan.args.config.surfelize.viewpoint[1] == -2.f);
+    REQUIRE(scan.args.config.surfelize.viewpoint[2] == 300.f);
+    REQUIRE_FALSE(parse({"--plane-fit", "centers", "a.ply", "b.glb"}).args.config.simplify.plane_of_disks);
+    // --points and --viewpoint change what is baked, so --info shows their estimates too.
+    const auto info = parse({"--info", "--points", "--viewpoint=0,0,0", "in.obj"});
+    REQUIRE(info.ok);
+    REQUIRE(info.args.config.surfelize.ignore_triangles);
+    REQUIRE(info.args.config.surfelize.has_viewpoint);
   }
   SECTION("--ratios overrides --levels and must agree with it when both are given") {
     auto r = parse({"--ratios", "1,0.5,0.1", "a.ply", "b.glb"});
@@ -74,7 +91,9 @@ TEST_CASE("parseBakeArgs") {
              {"--forced-merge-limit", "-1"}, {"--forced-merge-limit", "181"}, {"--forced-merge-limit", "x"},
              {"--forced-merge-above", "1"}, {"--forced-merge-above", "-0.1"}, {"--forced-merge-above", "nan"},
              {"--alpha", "0x1p-2"}, {"--ratios", "1,,0.5"}, {"--ratios", "0.5,1"}, {"--ratios", "1,0"},
-             {"--order", "cost"}, {"--seed", "-3"}, {"--seed", "18446744073709551616"}, {"--threads", "99999"}}) {
+             {"--order", "cost"}, {"--plane-fit", "disk"}, {"--plane-fit", ""}, {"--viewpoint", "1,2"},
+             {"--viewpoint", "1,2,3,4"}, {"--viewpoint", "1,,3"}, {"--viewpoint", "1,2,x"}, {"--viewpoint", "1,2,nan"},
+             {"--viewpoint", "1,2,1e39"}, {"--viewpoint", ""}, {"--seed", "-3"}, {"--seed", "18446744073709551616"}, {"--threads", "99999"}}) {
       const auto r = parse({bad[0], bad[1], "a.ply", "b.glb"});
       INFO(bad[0] << " " << bad[1]);
       REQUIRE_FALSE(r.ok);
@@ -91,6 +110,7 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE_FALSE(parse({"a.ply", "b.obj"}).ok);
     REQUIRE_FALSE(parse({"--compress", "a.ply", "b.ply"}).ok);
     REQUIRE_FALSE(parse({"--json", "a.ply", "b.glb"}).ok);
+    REQUIRE_FALSE(parse({"--points=1", "a.ply", "b.glb"}).ok);
   }
   SECTION("an argument with control characters is quoted on one line, escaped") {
     const auto r = parse({"-out\nput\r\x01", "in.ply", "out.glb"});

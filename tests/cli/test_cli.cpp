@@ -258,6 +258,9 @@ TEST_CASE("fas-bake bakes real models") {
     REQUIRE(j["options"]["guard_release_below"] == Approx(0.1));
     REQUIRE(j["options"]["forced_merge_deg"] == 90.0);
     REQUIRE(j["options"]["forced_merge_above"] == Approx(0.01));
+    REQUIRE(j["options"]["plane_fit"] == "centers");
+    REQUIRE(j["options"]["points"] == false);
+    REQUIRE(j["options"]["viewpoint"].is_null());
     REQUIRE(j["hierarchy"]["narrowed_merges"].get<uint64_t>() <= j["hierarchy"]["forced_merges"].get<uint64_t>());
     uint64_t total = 0;
     for (const auto& f : j["output"]["files"]) {
@@ -335,4 +338,35 @@ TEST_CASE("fas-bake bakes the Bunny") {
   INFO(r.err);
   REQUIRE(r.code == 0);
   checkBakedAsset(dir + "/bunny.glb", 5, false);
+}
+
+TEST_CASE("fas-bake --points --viewpoint and --plane-fit on the Bunny") {
+  FAS_REQUIRE_DATA("bunny/bun_zipper.ply");
+  const std::string bunny = fas::test::dataPath("bunny/bun_zipper.ply");
+  const std::string dir = tempDir();
+  SECTION("--points estimates the vertices' normals and radii; --viewpoint orients them without propagation") {
+    const Result mesh = runBake({"--info", bunny, "--json"}, dir);
+    REQUIRE(mesh.code == 0);
+    REQUIRE(nlohmann::json::parse(mesh.out)["surfelize"]["from_mesh"] == true);
+    const Result points = runBake({"--info", "--points", bunny, "--json"}, dir);
+    REQUIRE(points.code == 0);
+    const auto p = nlohmann::json::parse(points.out)["surfelize"];
+    REQUIRE(p["from_mesh"] == false);
+    REQUIRE(p["surfels"] == 35947);
+    REQUIRE(p["normals_estimated"] == true);
+    REQUIRE(p["radii_estimated"] == true);
+    REQUIRE(p["orientation_components"].get<uint64_t>() > 0);
+    const Result view = runBake({"--info", "--points", "--viewpoint", "0,0,1", bunny, "--json"}, dir);
+    REQUIRE(view.code == 0);
+    REQUIRE(nlohmann::json::parse(view.out)["surfelize"]["orientation_components"] == 0);
+  }
+  SECTION("--plane-fit disks bakes another forest and reports it") {
+    REQUIRE(runBake({"-q", "--levels", "2", bunny, dir + "/centers.glb"}, dir).code == 0);
+    REQUIRE(runBake({"-q", "--levels", "2", "--plane-fit", "disks", bunny, dir + "/disks.glb", "--report",
+                     dir + "/disks.json"}, dir).code == 0);
+    checkBakedAsset(dir + "/disks.glb", 2, false);
+    REQUIRE(slurp(dir + "/centers.glb") != slurp(dir + "/disks.glb"));
+    const auto j = nlohmann::json::parse(slurp(dir + "/disks.json"));
+    REQUIRE(j["options"]["plane_fit"] == "disks");
+  }
 }

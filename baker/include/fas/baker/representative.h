@@ -1,8 +1,13 @@
 #pragma once
 // The representative surfel of a collapsed neighborhood, Section 5.1:
-//   - normal: the area-weighted (r_j^2) least-squares plane P through the member centers;
-//     oriented to agree with the area-weighted mean of the member normals (paper-notes 5);
-//     degenerate fits (two members, collinear centers: second-smallest eigenvalue ~ 0) use the
+//   - normal: the area-weighted (r_j^2) least-squares plane P through the member centers, or
+//     (plane_of_disks) of the member disks: the centers' second moments plus each disk's own
+//     extent, r_j^2 / 4 along every direction in its plane (the paper fits "based on their
+//     positions and sizes"; on noisy scans a few centers tilt the centers' plane,
+//     docs/algorithm.md "The plane of the disks"). Oriented to agree with the area-weighted
+//     mean of the member normals (paper-notes 5). Degenerate fits
+//     (second-smallest eigenvalue ~ 0: with the centers only, two members or collinear centers;
+//     with the disks, only collinear centers of disks tiny against their distances) use the
 //     mean normal made orthogonal to the line of centers, so the plane still holds the centers
 //     (or the mean normal itself when it is parallel to that line);
 //   - position: Eq. 7 (the |r_j^2 n_j . n_P|-weighted mean of the centers projected onto P);
@@ -39,6 +44,7 @@ struct SurfelArrays {
 struct RepresentativeOptions {
   bool literal_radius = false;  // true: Eq. 8 as printed (minor semi-axis), see paper-notes 4
   bool visibility_color = true; // false: area-weighted mean color instead of Eq. 9
+  bool plane_of_disks = false;  // true: the plane of the member disks, not only their centers (above)
   uint64_t seed = 1;            // Eq. 9 sampling seed (combine with a per-collapse id)
 };
 
@@ -48,10 +54,12 @@ struct RepresentativeInfo {
   uint32_t eq9_hits = 0;         // samples with b_m = 1
 };
 
-// Area-weighted least-squares plane: centroid (out_point) and unit normal (out_normal),
-// oriented along the area-weighted mean normal. Returns false if the fit was degenerate and
-// the fallback normal was used.
-bool fitPlane(float out_point[3], float out_normal[3], const SurfelArrays& s, const uint32_t* members, size_t count);
+// Area-weighted least-squares plane of the member centers, or of the member disks (of_disks):
+// centroid (out_point) and unit normal (out_normal), oriented along the
+// area-weighted mean normal. Returns false if the fit was degenerate and the fallback normal
+// was used.
+bool fitPlane(float out_point[3], float out_normal[3], const SurfelArrays& s, const uint32_t* members, size_t count,
+              bool of_disks = false);
 
 // Eq. 7: position on the plane (point, normal).
 void representativePosition(float out_p[3], const SurfelArrays& s, const uint32_t* members, size_t count,

@@ -42,6 +42,12 @@ struct SimplifyConfig {
   CollapseOrder order = CollapseOrder::Cost;
   // Robust (default, see cost.h) or Literal (Eq. 1-6 as printed, paper-notes 1-3).
   CostVariant cost = CostVariant::Robust;
+  // [Limit] bool. false (default): the representative's plane is the area-weighted
+  // least-squares plane of the member centers; true: of the member disks (their centers and
+  // their extent, each weighted by its area). On noisy scans the disks' plane covers more and
+  // renders better; on the meshes it trades per-surfel color error for image quality, and the
+  // guards were tuned with the centers' plane. docs/algorithm.md "The plane of the disks".
+  bool plane_of_disks = false;
   // [Limit] bool. true: the radius of Eq. 8 as printed (adds the minor semi-axis of a tilted
   // member); false (default): the covering radius (adds r_j). paper-notes 4.
   bool literal_radius = false;
