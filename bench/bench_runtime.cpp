@@ -402,6 +402,8 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
         row(roots_name[mode], t_roots / (frames - 1), avg, uint32_t(visited_roots / (frames - 1)));
         row(coherent_name[mode], t_coherent / (frames - 1), avg, uint32_t(visited_coherent / (frames - 1)));
         if (mode == 0) row("coherent, 1st frame", t_first, first_count, 0);
+        // The turning path's first frame is culled: what a camera that stops turning costs.
+        if (mode == 3) row("1st frame, culled", t_first, first_count, 0);
         std::printf("%-9s coherent speedup %.2fx%s\n", "", t_roots / t_coherent,
                     morph ? " (with morph)" : budget ? " (binding budget)" : turning ? " (turning, culled)" : "");
       }

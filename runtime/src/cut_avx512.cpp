@@ -27,7 +27,7 @@ namespace detail {
 bool avx512Available() { return false; }
 // Never called: avx512Available() is false.
 Status cutFromRootsAvx512(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*, uint32_t, bool&,
-                          const MorphLists*) {
+                          const MorphLists*, uint32_t*, uint32_t*) {
   return Status::BadParams;
 }
 void bucketPassAvx512(BucketPass&, const HierarchyView&, const Prepared&, Range*, Range*, bool) {}
@@ -95,6 +95,7 @@ struct Nodes16 {
   __m512 e, r, d2;
   __m512i cc, fc;
   __mmask16 refine;  // visible and needs refinement
+  __mmask16 valid;   // lanes of the run
   __mmask16 keep;    // visible
   __mmask16 inside;  // fully inside the frustum
 };
@@ -123,6 +124,7 @@ FAS_RT_INLINE void testNodes16(const Constants512& k, Nodes16& n, __m512 b0, __m
                            _mm512_cmp_ps_mask(n.d2, _mm512_mul_ps(kr, kr), _CMP_LT_OQ) & _mm512_test_epi32_mask(n.cc, n.cc);
 
   // frustumTest(): culled if outside one plane, inside if no plane cuts the sphere.
+  n.valid = valid;
   n.keep = valid;
   n.inside = inside;
   if (kCull && inside != 0xffff) {
@@ -201,16 +203,34 @@ FAS_RT_INLINE void appendChildren16(const Constants512& k, const Nodes16& n, __m
   next_count += uint32_t(__builtin_popcount(refined));
 }
 
+// The coherent update's front (FrontOut, null when not asked for): where it goes and its
+// length, a local of the level loop like the output's count.
+struct FrontOut {
+  uint32_t* entries;
+  uint32_t capacity;
+};
+
 // A chunk's selected nodes (`index`: each lane's node) to the output in index order, near its
 // end with a masked store (never past it), and its refined nodes' child ranges to the next list.
+// With a front, every lane not refined goes there too, the culled ones with kFlag: the scalar
+// loop's front, lane by lane.
 FAS_RT_INLINE void storeChunk(const Constants512& k, const Nodes16& n, __mmask16 selected, __m512i index,
                               uint32_t* nodes, uint32_t capacity, uint32_t& count, Range* next,
-                              uint32_t& next_count) {
+                              uint32_t& next_count, const FrontOut& front, uint32_t& fronts) {
   const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
   const __m512i chosen = _mm512_maskz_compress_epi32(selected, index);
   if (count + 16 <= capacity) _mm512_storeu_si512(nodes + count, chosen);
   else _mm512_mask_storeu_epi32(nodes + count, __mmask16((1u << chosen_count) - 1u), chosen);
   count += chosen_count;
+  if (front.entries) {
+    const __mmask16 lanes = __mmask16(n.valid & ~n.refine);
+    const __m512i tagged = _mm512_or_si512(index, _mm512_maskz_mov_epi32(__mmask16(n.valid & ~n.keep), k.flag));
+    const uint32_t lane_count = uint32_t(__builtin_popcount(lanes));
+    const __m512i entries = _mm512_maskz_compress_epi32(lanes, tagged);
+    if (fronts + 16 <= front.capacity) _mm512_storeu_si512(front.entries + fronts, entries);
+    else _mm512_mask_storeu_epi32(front.entries + fronts, __mmask16((1u << lane_count) - 1u), entries);
+    fronts += lane_count;
+  }
   appendChildren16(k, n, n.refine, next, next_count);
 }
 
@@ -278,13 +298,16 @@ struct CutWalk {
   uint32_t count, visited;
   float* proj_cur;
   float* proj_next;
+  FrontOut front;
+  uint32_t fronts;
 };
 
 // A run's chunks: selected nodes to the output (index order), refined nodes' child ranges to
 // the next level list, and with kMorph the parents and morph factors.
 template <bool kCull, bool kMorph>
 FAS_RT_INLINE void cutRun512(const Constants512& k, const HierarchyView& v, CutOutput& out, const CutWalk& w,
-                             uint32_t& count, uint32_t& next_count, const Run& run, MorphChunk& m, bool want_proj) {
+                             uint32_t& count, uint32_t& next_count, uint32_t& fronts, const Run& run, MorphChunk& m,
+                             bool want_proj) {
   uint32_t* const nodes = out.nodes;
   const uint32_t capacity = out.capacity;
   for (uint32_t base = run.first; base < run.end; base += 16) {
@@ -297,7 +320,7 @@ FAS_RT_INLINE void cutRun512(const Constants512& k, const HierarchyView& v, CutO
       if (want_proj && n.refine) _mm512_storeu_ps(w.proj_next + next_count, _mm512_maskz_compress_ps(n.refine, pn));
     }
     storeChunk(k, n, selected, _mm512_add_epi32(_mm512_set1_epi32(int(base)), k.lane), nodes, capacity, count, w.next,
-               next_count);
+               next_count, w.front, fronts);
   }
 }
 
@@ -313,7 +336,7 @@ FAS_RT_INLINE void cutLevel512(const Constants512& k, const HierarchyView& v, Cu
   const Range* const cur = w.cur;
   const uint32_t cur_count = w.cur_count;
   // The counters as locals: stores into the output (uint32_t too) cannot alias them.
-  uint32_t count = w.count, next_count = w.next_count, visited = w.visited;
+  uint32_t count = w.count, next_count = w.next_count, visited = w.visited, fronts = w.fronts;
   bool carried = false;  // kPair: a run taken as a partner that did not fit, processed next
   Run carry{0, 0, false};
   for (uint32_t i = 0; i < cur_count; ++i) {
@@ -334,7 +357,8 @@ FAS_RT_INLINE void cutLevel512(const Constants512& k, const HierarchyView& v, Cu
         const __m512i index = _mm512_mask_blend_epi32(
             __mmask16(0xff00), _mm512_add_epi32(_mm512_set1_epi32(int(run.first)), k.lane),
             _mm512_add_epi32(_mm512_set1_epi32(int(second.first) - 8), k.lane));
-        storeChunk(k, n, __mmask16(n.keep & ~n.refine), index, nodes, capacity, count, w.next, next_count);
+        storeChunk(k, n, __mmask16(n.keep & ~n.refine), index, nodes, capacity, count, w.next, next_count, w.front,
+                   fronts);
         continue;
       }
       carry = second;  // it goes after this run, in the next iteration
@@ -342,9 +366,9 @@ FAS_RT_INLINE void cutLevel512(const Constants512& k, const HierarchyView& v, Cu
       --i;  // that iteration's ++i lands on second's last range again
     }
     if (kMorph) m.last_parent = v.parent[run.first];
-    cutRun512<kCull, kMorph>(k, v, out, w, count, next_count, run, m, want_proj);
+    cutRun512<kCull, kMorph>(k, v, out, w, count, next_count, fronts, run, m, want_proj);
   }
-  w.count = count, w.next_count = next_count, w.visited = visited;
+  w.count = count, w.next_count = next_count, w.visited = visited, w.fronts = fronts;
 }
 
 // Levels whose ranges average at most this many nodes are cut with paired short runs: where
@@ -353,8 +377,10 @@ constexpr uint32_t kPairMaxMeanRange = 5;
 
 template <bool kCull, bool kMorph>
 FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
-                                  Range* list_b, uint32_t limit, bool& over_limit, const MorphLists* morph) {
-  CutWalk w{list_a, list_b, 1, 0, 0, 0, kMorph ? morph->proj_a : nullptr, kMorph ? morph->proj_b : nullptr};
+                                  Range* list_b, uint32_t limit, bool& over_limit, const MorphLists* morph,
+                                  uint32_t* front, uint32_t* front_count) {
+  CutWalk w{list_a, list_b, 1, 0, 0, 0, kMorph ? morph->proj_a : nullptr, kMorph ? morph->proj_b : nullptr,
+            FrontOut{front, v.leaf_count}, 0};
   w.cur[0] = Range{0, v.root_count};
   Constants512 k;
   initConstants(k, p);
@@ -384,6 +410,7 @@ FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const 
   }
   out.count = w.count;
   out.visited = w.visited;
+  if (front_count) *front_count = w.fronts;
   return Status::Ok;
 }
 
@@ -497,12 +524,13 @@ void bucketPassAvx512(BucketPass& s, const HierarchyView& v, const Prepared& p, 
 }
 
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
-                          uint32_t limit, bool& over_limit, const MorphLists* morph) {
+                          uint32_t limit, bool& over_limit, const MorphLists* morph, uint32_t* front,
+                          uint32_t* front_count) {
   if (morph)
-    return p.cull ? cutLevels512<true, true>(out, v, p, list_a, list_b, limit, over_limit, morph)
-                  : cutLevels512<false, true>(out, v, p, list_a, list_b, limit, over_limit, morph);
-  return p.cull ? cutLevels512<true, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr)
-                : cutLevels512<false, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr);
+    return p.cull ? cutLevels512<true, true>(out, v, p, list_a, list_b, limit, over_limit, morph, front, front_count)
+                  : cutLevels512<false, true>(out, v, p, list_a, list_b, limit, over_limit, morph, front, front_count);
+  return p.cull ? cutLevels512<true, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr, front, front_count)
+                : cutLevels512<false, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr, front, front_count);
 }
 
 #if defined(__GNUC__) && !defined(__clang__)

@@ -21,6 +21,9 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "fas/runtime/select.h"
 #include "select_internal.h"
@@ -34,6 +37,7 @@ using detail::kIndex;
 using detail::kPrefetchDistance;
 using detail::Prepared;
 using detail::prefetchFrontNode;
+using detail::prefetchLinks;
 using detail::prefetchNode;
 using detail::prefetchRange;
 using detail::Range;
@@ -64,6 +68,10 @@ Status prepare(Prepared& p, const ViewParams& params) {
       if (!(len > 0.f) || !std::isfinite(len)) return Status::BadParams;
       for (int k = 0; k < 4; ++k) p.planes[4 * i + k] = q[k] / len;
     }
+    for (int i = 0; i < 8; ++i) {
+      const float* q = p.planes + 4 * (i < 6 ? i : 0);
+      p.plane_x[i] = q[0], p.plane_y[i] = q[1], p.plane_z[i] = q[2], p.plane_w[i] = q[3];
+    }
   }
   return Status::Ok;
 }
@@ -80,6 +88,29 @@ inline float decisionMargin(const Prepared& p, const HierarchyView& v, uint32_t 
   const float* b = v.bounds + 4 * size_t(n);
   float margin = INFINITY;
   if (p.cull) {
+#if defined(__SSE2__)
+    // Four planes at a time (plane_x..w): lane by lane the operations of the loop below, in its
+    // order, so the same floats; the min is exact in any order.
+    const __m128 bx = _mm_set1_ps(b[0]), by = _mm_set1_ps(b[1]), bz = _mm_set1_ps(b[2]), br = _mm_set1_ps(b[3]);
+    const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff)), eps = _mm_set1_ps(1e-5f);
+    __m128 m = _mm_set1_ps(INFINITY);
+    for (int i = 0; i < 8; i += 4) {
+      const __m128 w = _mm_loadu_ps(p.plane_w + i);
+      const __m128 ax = _mm_mul_ps(_mm_loadu_ps(p.plane_x + i), bx);
+      const __m128 ay = _mm_mul_ps(_mm_loadu_ps(p.plane_y + i), by);
+      const __m128 az = _mm_mul_ps(_mm_loadu_ps(p.plane_z + i), bz);
+      const __m128 dist = _mm_add_ps(_mm_add_ps(_mm_add_ps(ax, ay), az), w);
+      const __m128 abs_sum = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_and_ps(ax, abs_mask), _mm_and_ps(ay, abs_mask)),
+                                                              _mm_and_ps(az, abs_mask)),
+                                                   _mm_and_ps(w, abs_mask)),
+                                        br);
+      // min(candidate, m) keeps m where a candidate is NaN, as std::min(margin, candidate) does.
+      m = _mm_min_ps(_mm_sub_ps(_mm_and_ps(_mm_add_ps(dist, br), abs_mask), _mm_mul_ps(eps, abs_sum)), m);
+    }
+    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+    m = _mm_min_ss(m, _mm_shuffle_ps(m, m, 1));
+    margin = _mm_cvtss_f32(m);
+#else
     for (int i = 0; i < 6; ++i) {
       const float* q = p.planes + 4 * i;
       const float dist = q[0] * b[0] + q[1] * b[1] + q[2] * b[2] + q[3];
@@ -87,6 +118,7 @@ inline float decisionMargin(const Prepared& p, const HierarchyView& v, uint32_t 
                                  std::fabs(q[3]) + b[3]);
       margin = std::min(margin, std::fabs(dist + b[3]) - tol);
     }
+#endif
   }
   const float e = v.error[n];
   const float q = e * p.s_over_tau;
@@ -206,8 +238,8 @@ Status cutFromRootsT(CutOutput& out, uint32_t* front, uint32_t* front_count, con
 
 std::atomic<uint32_t> g_kernel_limit{uint32_t(SelectKernel::Avx512)};
 
-// limit and over_limit: see detail::overLimit (kNoLimit: the whole cut). With `morph` (no
-// front), a SIMD kernel writes the parents and morph factors as well and sets morph_written.
+// limit and over_limit: see detail::overLimit (kNoLimit: the whole cut). With `morph`, a SIMD
+// kernel writes the parents and morph factors as well and sets morph_written.
 template <bool kFront>
 Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, const HierarchyView& v,
                     const Prepared& p, Range* list_a, Range* list_b, uint32_t limit, bool& over_limit,
@@ -215,13 +247,18 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
   morph_written = false;
   // With capacity >= leaf_count every write is in bounds (selected nodes are disjoint subtrees).
   const bool checked = out.capacity < v.leaf_count;
-  // The common case (no front, full-size output) has a SIMD kernel; the rest stays scalar.
+  // The common case (no front, full-size output) has a SIMD kernel, and so does a front
+  // without a limit with AVX-512; the rest stays scalar.
   if (!kFront && !checked) {
     const SelectKernel kernel = selectKernel();
     if (kernel != SelectKernel::Scalar) morph_written = morph != nullptr;
     if (kernel == SelectKernel::Avx512)
       return detail::cutFromRootsAvx512(out, v, p, list_a, list_b, limit, over_limit, morph);
     if (kernel == SelectKernel::Avx2) return detail::cutFromRootsAvx2(out, v, p, list_a, list_b, limit, over_limit, morph);
+  }
+  if (kFront && !checked && limit == detail::kNoLimit && selectKernel() == SelectKernel::Avx512) {
+    morph_written = morph != nullptr;
+    return detail::cutFromRootsAvx512(out, v, p, list_a, list_b, limit, over_limit, morph, front, front_count);
   }
   if (p.cull)
     return checked ? cutFromRootsT<kFront, true, true>(out, front, front_count, v, p, list_a, list_b, limit, over_limit)
@@ -272,7 +309,14 @@ void fillSlacks(float* slack, const uint32_t* front, uint32_t count, const Hiera
   uint32_t parent_node = kNoNode;
   float parent_margin = INFINITY;
   for (uint32_t i = 0; i < count; ++i) {
-    if (i + kPrefetchDistance < count) prefetchNode(v, front[i + kPrefetchDistance] & kIndex);
+    if (i + 2 * kPrefetchDistance < count) prefetchLinks(v, front[i + 2 * kPrefetchDistance] & kIndex);
+    if (i + kPrefetchDistance < count) {
+      // Its parent link arrived a distance ago: fetch the parent's record too.
+      const uint32_t ahead = front[i + kPrefetchDistance] & kIndex;
+      prefetchNode(v, ahead);
+      const uint32_t ahead_parent = v.parent[ahead];
+      if (ahead_parent != kNoNode) prefetchNode(v, ahead_parent);
+    }
     const uint32_t n = front[i] & kIndex;
     const uint32_t parent = v.parent[n];
     if (parent != parent_node) {
@@ -331,10 +375,10 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
     uint32_t fronts = 0;
     bool over = false;  // never set without a limit
     // Without culling a front is the selected nodes in the cut's order, which the SIMD kernels
-    // give too; the front with culled nodes comes from the scalar loop.
+    // give too; the front with culled nodes comes from the AVX-512 kernel or the scalar loop.
     const bool simd_front = state && !p.cull && out.capacity >= v.leaf_count && selectSimdActive();
     if (state && !simd_front) {
-      s = cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over, nullptr,
+      s = cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over, morph,
                              morph_written);
     } else {
       s = cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, detail::kNoLimit, over, morph,

@@ -24,6 +24,9 @@ struct Prepared {
   float s_over_tau;    // s / threshold, +inf for threshold 0
   bool cull;
   float planes[24];    // normalized
+  // The same planes by component, padded to 8 with copies of plane 0 (a min over the copies
+  // is unchanged): decisionMargin's loop over them vectorizes.
+  float plane_x[8], plane_y[8], plane_z[8], plane_w[8];
 };
 
 // The decision rules of select.h, shared by the cut loops and the budgeted cut.
@@ -86,6 +89,15 @@ inline void prefetchNode(const HierarchyView& v, uint32_t n) {
 #if defined(__GNUC__) || defined(__clang__)
   __builtin_prefetch(v.bounds + 4 * size_t(n));
   __builtin_prefetch(v.error + n);
+#else
+  (void)v, (void)n;
+#endif
+}
+// The node's parent link and child count, which its decision margin reads beside its record.
+inline void prefetchLinks(const HierarchyView& v, uint32_t n) {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(v.parent + n);
+  __builtin_prefetch(v.child_count + n);
 #else
   (void)v, (void)n;
 #endif
@@ -182,10 +194,13 @@ Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, 
                      uint32_t* start_hint);
 
 // The same cut sixteen nodes at a time with AVX-512 (cut_avx512.cpp), bit-identical too.
-// Only call when avx512Available().
+// Only call when avx512Available(). With `front` (room for leaf_count entries, no limit) it
+// writes the coherent update's front as the scalar loop's kFront does: the selected nodes and
+// the culled ones (kFlag set), in the cut's order, their number in *front_count.
 bool avx512Available();
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
-                          uint32_t limit, bool& over_limit, const MorphLists* morph);
+                          uint32_t limit, bool& over_limit, const MorphLists* morph, uint32_t* front = nullptr,
+                          uint32_t* front_count = nullptr);
 
 // The budgeted cut's fast start (budget.cpp): one level-synchronous pass from the roots in
 // memory order, sixteen nodes at a time with AVX-512 (cut_avx512.cpp) or eight with AVX2
