@@ -27,7 +27,7 @@ namespace detail {
 bool avx512Available() { return false; }
 // Never called: avx512Available() is false.
 Status cutFromRootsAvx512(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*, uint32_t, bool&,
-                          const MorphLists*, uint32_t*, uint32_t*) {
+                          const MorphLists*, const FrontRequest*) {
   return Status::BadParams;
 }
 void bucketPassAvx512(BucketPass&, const HierarchyView&, const Prepared&, Range*, Range*, bool) {}
@@ -92,6 +92,7 @@ FAS_RT_INLINE void initConstants(Constants512& k, const Prepared& p) {
 // Up to sixteen nodes [base, end) of a run: loaded and transposed, with needsRefine() and
 // frustumTest() (select_internal.h) as masks.
 struct Nodes16 {
+  __m512 x, y, z;
   __m512 e, r, d2;
   __m512i cc, fc;
   __mmask16 refine;  // visible and needs refinement
@@ -112,6 +113,7 @@ FAS_RT_INLINE void testNodes16(const Constants512& k, Nodes16& n, __m512 b0, __m
   const __m512 x = _mm512_permutex2var_ps(xy01, k.low_halves, xy23);
   const __m512 y = _mm512_permutex2var_ps(xy01, k.high_halves, xy23);
   const __m512 z = _mm512_permutex2var_ps(zr01, k.low_halves, zr23);
+  n.x = x, n.y = y, n.z = z;
   n.r = _mm512_permutex2var_ps(zr01, k.high_halves, zr23);
 
   // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2) & (cc != 0).
@@ -208,45 +210,83 @@ FAS_RT_INLINE void appendChildren16(const Constants512& k, const Nodes16& n, __m
 struct FrontOut {
   uint32_t* entries;
   uint32_t capacity;
+  float* slack;  // beside the entries, or null
 };
+
+// decisionMargin() (select.cpp) of sixteen nodes: the same operations in the same order, lane
+// by lane, and each min written so that a NaN candidate leaves the margin as std::min does.
+template <bool kCull>
+FAS_RT_INLINE __m512 margin16(const Constants512& k, const Nodes16& n) {
+  const __m512 abs_mask = _mm512_castsi512_ps(_mm512_set1_epi32(0x7fffffff)), eps = _mm512_set1_ps(1e-5f);
+  __m512 margin = _mm512_set1_ps(INFINITY);
+  if (kCull) {
+    for (int j = 0; j < 6; ++j) {
+      const __m512* q4 = k.plane + 4 * j;
+      const __m512 ax = _mm512_mul_ps(q4[0], n.x), ay = _mm512_mul_ps(q4[1], n.y), az = _mm512_mul_ps(q4[2], n.z);
+      const __m512 dist = _mm512_add_ps(_mm512_add_ps(_mm512_add_ps(ax, ay), az), q4[3]);
+      const __m512 sum = _mm512_add_ps(
+          _mm512_add_ps(_mm512_add_ps(_mm512_add_ps(_mm512_and_ps(ax, abs_mask), _mm512_and_ps(ay, abs_mask)),
+                                      _mm512_and_ps(az, abs_mask)),
+                        _mm512_and_ps(q4[3], abs_mask)),
+          n.r);
+      margin = _mm512_min_ps(_mm512_sub_ps(_mm512_and_ps(_mm512_add_ps(dist, n.r), abs_mask), _mm512_mul_ps(eps, sum)),
+                             margin);
+    }
+  }
+  const __m512 q = _mm512_mul_ps(n.e, k.s_over_tau);
+  const __mmask16 live = _mm512_cmp_ps_mask(n.e, k.zero, _CMP_GT_OQ) &
+                         _mm512_cmp_ps_mask(q, k.min_distance, _CMP_GT_OQ) & _mm512_test_epi32_mask(n.cc, n.cc);
+  const __m512 dc = _mm512_sqrt_ps(n.d2);
+  const __m512 kr = _mm512_add_ps(q, n.r);
+  const __m512 sum = _mm512_add_ps(_mm512_add_ps(_mm512_add_ps(_mm512_add_ps(dc, kr), _mm512_and_ps(n.x, abs_mask)),
+                                                 _mm512_and_ps(n.y, abs_mask)),
+                                   _mm512_and_ps(n.z, abs_mask));
+  const __m512 error_margin = _mm512_sub_ps(_mm512_and_ps(_mm512_sub_ps(dc, kr), abs_mask), _mm512_mul_ps(eps, sum));
+  return _mm512_mask_min_ps(margin, live, error_margin, margin);
+}
 
 // A chunk's selected nodes (`index`: each lane's node) to the output in index order, near its
 // end with a masked store (never past it), and its refined nodes' child ranges to the next list.
 // With a front, every lane not refined goes there too, the culled ones with kFlag: the scalar
 // loop's front, lane by lane.
+template <bool kFront>
 FAS_RT_INLINE void storeChunk(const Constants512& k, const Nodes16& n, __mmask16 selected, __m512i index,
                               uint32_t* nodes, uint32_t capacity, uint32_t& count, Range* next,
-                              uint32_t& next_count, const FrontOut& front, uint32_t& fronts) {
+                              uint32_t& next_count, const FrontOut& front, uint32_t& fronts,
+                              __m512 slack = __m512()) {
   const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
   const __m512i chosen = _mm512_maskz_compress_epi32(selected, index);
   if (count + 16 <= capacity) _mm512_storeu_si512(nodes + count, chosen);
   else _mm512_mask_storeu_epi32(nodes + count, __mmask16((1u << chosen_count) - 1u), chosen);
   count += chosen_count;
-  if (front.entries) {
+  if (kFront) {
     const __mmask16 lanes = __mmask16(n.valid & ~n.refine);
     const __m512i tagged = _mm512_or_si512(index, _mm512_maskz_mov_epi32(__mmask16(n.valid & ~n.keep), k.flag));
     const uint32_t lane_count = uint32_t(__builtin_popcount(lanes));
     const __m512i entries = _mm512_maskz_compress_epi32(lanes, tagged);
-    if (fronts + 16 <= front.capacity) _mm512_storeu_si512(front.entries + fronts, entries);
-    else _mm512_mask_storeu_epi32(front.entries + fronts, __mmask16((1u << lane_count) - 1u), entries);
+    const bool room = fronts + 16 <= front.capacity;
+    const __mmask16 tail = __mmask16((1u << lane_count) - 1u);
+    if (room) _mm512_storeu_si512(front.entries + fronts, entries);
+    else _mm512_mask_storeu_epi32(front.entries + fronts, tail, entries);
+    if (front.slack) {
+      const __m512 slacks = _mm512_maskz_compress_ps(lanes, slack);
+      if (room) _mm512_storeu_ps(front.slack + fronts, slacks);
+      else _mm512_mask_storeu_ps(front.slack + fronts, tail, slacks);
+    }
     fronts += lane_count;
   }
   appendChildren16(k, n, n.refine, next, next_count);
 }
 
-// Parents and morph factors of a chunk's selected nodes (kMorph, MorphLists in
-// select_internal.h), stored at out.parents / out.morph + count like the nodes. The lanes'
-// ranges are consecutive entries of the level list from `range` on: a lane's entry is
-// `range` plus the number of parent changes up to it (a prefix sum over the lanes), and its
-// parent's proj is read from that entry's slot of proj_cur. Returns the chunk's own proj
-// (projected()'s operations), which the refined lanes pass to their children (zero when
-// only parents are asked for).
-FAS_RT_INLINE __m512 writeMorph16(const Constants512& k, const HierarchyView& v, const Nodes16& n, uint32_t base,
-                                  uint32_t lanes, __mmask16 selected, uint32_t count, uint32_t capacity, float tau,
-                                  CutOutput& out, MorphChunk& m) {
+// Each lane's parent (in `parent`) and the value its parent left in m.proj_cur beside the
+// lane's range (the return value). The lanes' ranges are consecutive entries of the level
+// list from m.range on: a lane's entry is m.range plus the number of parent changes up to it
+// (a prefix sum over the lanes). Advances m past the chunk.
+FAS_RT_INLINE __m512 parentValues16(const HierarchyView& v, uint32_t base, uint32_t lanes, MorphChunk& m,
+                                    __m512i& parent) {
   const __mmask16 valid = __mmask16((1u << lanes) - 1u);
-  const __m512i parent = base + 16 <= v.node_count ? _mm512_loadu_si512(v.parent + base)
-                                                    : _mm512_maskz_loadu_epi32(valid, v.parent + base);
+  parent = base + 16 <= v.node_count ? _mm512_loadu_si512(v.parent + base)
+                                     : _mm512_maskz_loadu_epi32(valid, v.parent + base);
   const __m512i zero_i = _mm512_setzero_si512(), one_i = _mm512_set1_epi32(1);
   // Lane l's entry: `range` + the parent changes in lanes 0..l. A change at lane 0 moves
   // `range` itself, so that the window of sixteen entries from it covers every lane.
@@ -262,6 +302,18 @@ FAS_RT_INLINE __m512 writeMorph16(const Constants512& k, const HierarchyView& v,
   const __m512 pp = _mm512_permutexvar_ps(rank, _mm512_loadu_ps(m.proj_cur + m.range));
   m.range += uint32_t(__builtin_popcount(change));
   m.last_parent = v.parent[base + lanes - 1];
+  return pp;
+}
+
+// Parents and morph factors of a chunk's selected nodes (kMorph, MorphLists in
+// select_internal.h), stored at out.parents / out.morph + count like the nodes; each lane's
+// parent's proj from parentValues16. Returns the chunk's own proj (projected()'s operations),
+// which the refined lanes pass to their children (zero when only parents are asked for).
+FAS_RT_INLINE __m512 writeMorph16(const Constants512& k, const HierarchyView& v, const Nodes16& n, uint32_t base,
+                                  uint32_t lanes, __mmask16 selected, uint32_t count, uint32_t capacity, float tau,
+                                  CutOutput& out, MorphChunk& m) {
+  __m512i parent;
+  const __m512 pp = parentValues16(v, base, lanes, m, parent);
 
   const uint32_t chosen_count = uint32_t(__builtin_popcount(selected));
   const bool room = count + 16 <= capacity;
@@ -304,33 +356,47 @@ struct CutWalk {
 
 // A run's chunks: selected nodes to the output (index order), refined nodes' child ranges to
 // the next level list, and with kMorph the parents and morph factors.
-template <bool kCull, bool kMorph>
+// With kSlack (instead of kMorph: the same lists) each front entry's slack: the smaller of its
+// own decision margin and its parent's, which the refined lanes leave beside their child
+// ranges as kMorph leaves proj.
+template <bool kCull, bool kMorph, bool kSlack, bool kFront>
 FAS_RT_INLINE void cutRun512(const Constants512& k, const HierarchyView& v, CutOutput& out, const CutWalk& w,
                              uint32_t& count, uint32_t& next_count, uint32_t& fronts, const Run& run, MorphChunk& m,
                              bool want_proj) {
+  static_assert(!(kMorph && kSlack), "morph output and slacks share the lists beside the ranges");
+  static_assert(kFront || !kSlack, "slacks go beside a front");
   uint32_t* const nodes = out.nodes;
   const uint32_t capacity = out.capacity;
   for (uint32_t base = run.first; base < run.end; base += 16) {
     const Nodes16 n = evaluate16<kCull>(k, v, base, run.end, run.inside);
     const __mmask16 selected = __mmask16(n.keep & ~n.refine);
+    const uint32_t lanes = run.end - base < 16 ? run.end - base : 16;
     if (kMorph) {
-      const uint32_t lanes = run.end - base < 16 ? run.end - base : 16;
       const __m512 pn = writeMorph16(k, v, n, base, lanes, selected, count, capacity, out.threshold, out, m);
       // The refined nodes' proj beside their child ranges (whole vectors: kListSlack).
       if (want_proj && n.refine) _mm512_storeu_ps(w.proj_next + next_count, _mm512_maskz_compress_ps(n.refine, pn));
     }
-    storeChunk(k, n, selected, _mm512_add_epi32(_mm512_set1_epi32(int(base)), k.lane), nodes, capacity, count, w.next,
-               next_count, w.front, fronts);
+    __m512 slack = k.zero;
+    if (kSlack) {
+      __m512i parent;
+      const __m512 parent_margin = parentValues16(v, base, lanes, m, parent);
+      const __m512 own = margin16<kCull>(k, n);
+      // std::min(own, parent_margin), as fillSlacks.
+      slack = _mm512_min_ps(parent_margin, own);
+      if (n.refine) _mm512_storeu_ps(w.proj_next + next_count, _mm512_maskz_compress_ps(n.refine, own));
+    }
+    storeChunk<kFront>(k, n, selected, _mm512_add_epi32(_mm512_set1_epi32(int(base)), k.lane), nodes, capacity, count,
+                       w.next, next_count, w.front, fronts, slack);
   }
 }
 
 // One level. kPair (no morph output): a run of at most eight nodes followed by another one
 // shares a chunk with it (evaluatePair16), where a binary tree's or a sparse cut's short runs
 // would each leave most lanes empty. Lanes, output and the next list stay in index order.
-template <bool kCull, bool kMorph, bool kPair>
+template <bool kCull, bool kMorph, bool kSlack, bool kFront, bool kPair>
 FAS_RT_INLINE void cutLevel512(const Constants512& k, const HierarchyView& v, CutOutput& out, CutWalk& w,
                                bool want_proj) {
-  static_assert(!(kPair && kMorph), "morph output keeps one run per chunk (its parent slots)");
+  static_assert(!(kPair && (kMorph || kSlack)), "morph output and slacks keep one run per chunk (its parent slots)");
   uint32_t* const nodes = out.nodes;
   const uint32_t capacity = out.capacity;
   const Range* const cur = w.cur;
@@ -341,7 +407,7 @@ FAS_RT_INLINE void cutLevel512(const Constants512& k, const HierarchyView& v, Cu
   Run carry{0, 0, false};
   for (uint32_t i = 0; i < cur_count; ++i) {
     MorphChunk m{w.proj_cur, i, 0};
-    if (kMorph && i + kPrefetchDistance < cur_count) prefetch(v.parent + cur[i + kPrefetchDistance].first);
+    if ((kMorph || kSlack) && i + kPrefetchDistance < cur_count) prefetch(v.parent + cur[i + kPrefetchDistance].first);
     const Run run = carried ? carry : takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
     carried = false;
     visited += run.end - run.first;
@@ -357,16 +423,16 @@ FAS_RT_INLINE void cutLevel512(const Constants512& k, const HierarchyView& v, Cu
         const __m512i index = _mm512_mask_blend_epi32(
             __mmask16(0xff00), _mm512_add_epi32(_mm512_set1_epi32(int(run.first)), k.lane),
             _mm512_add_epi32(_mm512_set1_epi32(int(second.first) - 8), k.lane));
-        storeChunk(k, n, __mmask16(n.keep & ~n.refine), index, nodes, capacity, count, w.next, next_count, w.front,
-                   fronts);
+        storeChunk<kFront>(k, n, __mmask16(n.keep & ~n.refine), index, nodes, capacity, count, w.next, next_count,
+                           w.front, fronts);
         continue;
       }
       carry = second;  // it goes after this run, in the next iteration
       carried = true;
       --i;  // that iteration's ++i lands on second's last range again
     }
-    if (kMorph) m.last_parent = v.parent[run.first];
-    cutRun512<kCull, kMorph>(k, v, out, w, count, next_count, fronts, run, m, want_proj);
+    if (kMorph || kSlack) m.last_parent = v.parent[run.first];
+    cutRun512<kCull, kMorph, kSlack, kFront>(k, v, out, w, count, next_count, fronts, run, m, want_proj);
   }
   w.count = count, w.next_count = next_count, w.visited = visited, w.fronts = fronts;
 }
@@ -375,16 +441,18 @@ FAS_RT_INLINE void cutLevel512(const Constants512& k, const HierarchyView& v, Cu
 // ranges are longer (Igea's 1M cut) the pairing's extra tests cost more than it saves.
 constexpr uint32_t kPairMaxMeanRange = 5;
 
-template <bool kCull, bool kMorph>
+template <bool kCull, bool kMorph, bool kSlack, bool kFront>
 FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
-                                  Range* list_b, uint32_t limit, bool& over_limit, const MorphLists* morph,
-                                  uint32_t* front, uint32_t* front_count) {
-  CutWalk w{list_a, list_b, 1, 0, 0, 0, kMorph ? morph->proj_a : nullptr, kMorph ? morph->proj_b : nullptr,
-            FrontOut{front, v.leaf_count}, 0};
+                                  Range* list_b, uint32_t limit, bool& over_limit, const MorphLists* lists,
+                                  const FrontRequest* front) {
+  CutWalk w{list_a, list_b, 1, 0, 0, 0, kMorph || kSlack ? lists->proj_a : nullptr,
+            kMorph || kSlack ? lists->proj_b : nullptr,
+            FrontOut{front ? front->entries : nullptr, v.leaf_count, kSlack ? front->slack : nullptr}, 0};
   w.cur[0] = Range{0, v.root_count};
   Constants512 k;
   initConstants(k, p);
-  if (kMorph) w.proj_cur[0] = 0.f;  // the roots' range: no parent (their factor is 1)
+  if (kMorph) w.proj_cur[0] = 0.f;         // the roots' range: no parent (their factor is 1)
+  if (kSlack) w.proj_cur[0] = INFINITY;    // ... and no parent's margin
   const bool want_proj = kMorph && out.morph;
 
   over_limit = false;
@@ -396,21 +464,21 @@ FAS_RT_TARGET Status cutLevels512(CutOutput& out, const HierarchyView& v, const 
     }
     w.next_count = 0;
     bool pair = false;
-    if (!kMorph) {
+    if (!kMorph && !kSlack) {
       uint64_t level_nodes = 0;
       for (uint32_t i = 0; i < w.cur_count; ++i) level_nodes += w.cur[i].count & kIndex;
       pair = level_nodes <= uint64_t(kPairMaxMeanRange) * w.cur_count;
     }
-    if (kMorph) cutLevel512<kCull, kMorph, false>(k, v, out, w, want_proj);
-    else if (pair) cutLevel512<kCull, false, true>(k, v, out, w, want_proj);
-    else cutLevel512<kCull, false, false>(k, v, out, w, want_proj);
+    if (kMorph || kSlack) cutLevel512<kCull, kMorph, kSlack, kFront, false>(k, v, out, w, want_proj);
+    else if (pair) cutLevel512<kCull, false, false, kFront, true>(k, v, out, w, want_proj);
+    else cutLevel512<kCull, false, false, kFront, false>(k, v, out, w, want_proj);
     std::swap(w.cur, w.next);
-    if (kMorph) std::swap(w.proj_cur, w.proj_next);
+    if (kMorph || kSlack) std::swap(w.proj_cur, w.proj_next);
     w.cur_count = w.next_count;
   }
   out.count = w.count;
   out.visited = w.visited;
-  if (front_count) *front_count = w.fronts;
+  if (kFront) *front->count = w.fronts;
   return Status::Ok;
 }
 
@@ -524,13 +592,22 @@ void bucketPassAvx512(BucketPass& s, const HierarchyView& v, const Prepared& p, 
 }
 
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
-                          uint32_t limit, bool& over_limit, const MorphLists* morph, uint32_t* front,
-                          uint32_t* front_count) {
+                          uint32_t limit, bool& over_limit, const MorphLists* morph, const FrontRequest* front) {
+  // Each output a template flag, so that the plain cut carries none of the others' work.
+  if (front && front->slack)
+    return p.cull ? cutLevels512<true, false, true, true>(out, v, p, list_a, list_b, limit, over_limit, front->lists, front)
+                  : cutLevels512<false, false, true, true>(out, v, p, list_a, list_b, limit, over_limit, front->lists, front);
+  if (front && morph)
+    return p.cull ? cutLevels512<true, true, false, true>(out, v, p, list_a, list_b, limit, over_limit, morph, front)
+                  : cutLevels512<false, true, false, true>(out, v, p, list_a, list_b, limit, over_limit, morph, front);
+  if (front)
+    return p.cull ? cutLevels512<true, false, false, true>(out, v, p, list_a, list_b, limit, over_limit, nullptr, front)
+                  : cutLevels512<false, false, false, true>(out, v, p, list_a, list_b, limit, over_limit, nullptr, front);
   if (morph)
-    return p.cull ? cutLevels512<true, true>(out, v, p, list_a, list_b, limit, over_limit, morph, front, front_count)
-                  : cutLevels512<false, true>(out, v, p, list_a, list_b, limit, over_limit, morph, front, front_count);
-  return p.cull ? cutLevels512<true, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr, front, front_count)
-                : cutLevels512<false, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr, front, front_count);
+    return p.cull ? cutLevels512<true, true, false, false>(out, v, p, list_a, list_b, limit, over_limit, morph, nullptr)
+                  : cutLevels512<false, true, false, false>(out, v, p, list_a, list_b, limit, over_limit, morph, nullptr);
+  return p.cull ? cutLevels512<true, false, false, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr, nullptr)
+                : cutLevels512<false, false, false, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr, nullptr);
 }
 
 #if defined(__GNUC__) && !defined(__clang__)

@@ -247,18 +247,14 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
   morph_written = false;
   // With capacity >= leaf_count every write is in bounds (selected nodes are disjoint subtrees).
   const bool checked = out.capacity < v.leaf_count;
-  // The common case (no front, full-size output) has a SIMD kernel, and so does a front
-  // without a limit with AVX-512; the rest stays scalar.
+  // The common case (no front, full-size output) has a SIMD kernel; the rest stays scalar
+  // (selectImpl asks the AVX-512 kernel for a front itself).
   if (!kFront && !checked) {
     const SelectKernel kernel = selectKernel();
     if (kernel != SelectKernel::Scalar) morph_written = morph != nullptr;
     if (kernel == SelectKernel::Avx512)
       return detail::cutFromRootsAvx512(out, v, p, list_a, list_b, limit, over_limit, morph);
     if (kernel == SelectKernel::Avx2) return detail::cutFromRootsAvx2(out, v, p, list_a, list_b, limit, over_limit, morph);
-  }
-  if (kFront && !checked && limit == detail::kNoLimit && selectKernel() == SelectKernel::Avx512) {
-    morph_written = morph != nullptr;
-    return detail::cutFromRootsAvx512(out, v, p, list_a, list_b, limit, over_limit, morph, front, front_count);
   }
   if (p.cull)
     return checked ? cutFromRootsT<kFront, true, true>(out, front, front_count, v, p, list_a, list_b, limit, over_limit)
@@ -374,11 +370,22 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
   } else {
     uint32_t fronts = 0;
     bool over = false;  // never set without a limit
+    bool slacks_written = false;
+    const bool full_output = out.capacity >= v.leaf_count;
     // Without culling a front is the selected nodes in the cut's order, which the SIMD kernels
     // give too; the front with culled nodes comes from the AVX-512 kernel or the scalar loop.
-    const bool simd_front = state && !p.cull && out.capacity >= v.leaf_count && selectSimdActive();
-    if (state && !simd_front) {
-      s = cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over, morph,
+    const bool simd_front = state && !p.cull && full_output && selectSimdActive();
+    if (state && full_output && selectKernel() == SelectKernel::Avx512) {
+      // The AVX-512 kernel writes the front and its slacks (their lists beside the ranges are
+      // the morph output's, which writeMorph then fills in a pass of its own).
+      const bool with_slacks = state->slack && state->spare_slack;
+      const detail::FrontRequest request{state->spare, &fronts, with_slacks ? state->spare_slack : nullptr, &lists};
+      s = detail::cutFromRootsAvx512(out, v, p, list_a, list_b, detail::kNoLimit, over, with_slacks ? nullptr : morph,
+                                     &request);
+      morph_written = !with_slacks && morph != nullptr;
+      slacks_written = with_slacks;
+    } else if (state && !simd_front) {
+      s = cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over, nullptr,
                              morph_written);
     } else {
       s = cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, detail::kNoLimit, over, morph,
@@ -394,7 +401,7 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
         state->count = fronts;
         state->slack_valid = 0;
         if (state->slack && state->spare_slack) {
-          fillSlacks(state->spare_slack, state->front, fronts, v, p);
+          if (!slacks_written) fillSlacks(state->spare_slack, state->front, fronts, v, p);
           std::swap(state->slack, state->spare_slack);
           state->slack_valid = 1;
         }

@@ -193,14 +193,25 @@ constexpr uint32_t kNoBucket = 0xffffffffu;
 Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget, void* scratch,
                      uint32_t* start_hint);
 
+// The coherent update's front from a cut (room for leaf_count entries each): the selected
+// nodes and the culled ones (kFlag set) in the cut's order, as the scalar loop's kFront
+// writes them, their number in *count; with `slack`, each entry's slack as fillSlacks gives
+// it (the smaller of its own and its parent's decision margin), using `lists` (a
+// MorphLists' room, then not available for morph output) for the parents' margins.
+struct FrontRequest {
+  uint32_t* entries = nullptr;
+  uint32_t* count = nullptr;
+  float* slack = nullptr;
+  const MorphLists* lists = nullptr;
+};
+
 // The same cut sixteen nodes at a time with AVX-512 (cut_avx512.cpp), bit-identical too.
-// Only call when avx512Available(). With `front` (room for leaf_count entries, no limit) it
-// writes the coherent update's front as the scalar loop's kFront does: the selected nodes and
-// the culled ones (kFlag set), in the cut's order, their number in *front_count.
+// Only call when avx512Available(). With a front (no limit) it writes that too; with slacks,
+// no morph output.
 bool avx512Available();
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
-                          uint32_t limit, bool& over_limit, const MorphLists* morph, uint32_t* front = nullptr,
-                          uint32_t* front_count = nullptr);
+                          uint32_t limit, bool& over_limit, const MorphLists* morph,
+                          const FrontRequest* front = nullptr);
 
 // The budgeted cut's fast start (budget.cpp): one level-synchronous pass from the roots in
 // memory order, sixteen nodes at a time with AVX-512 (cut_avx512.cpp) or eight with AVX2
