@@ -205,8 +205,8 @@ FAS_RT_INLINE void appendChildren16(const Constants512& k, const Nodes16& n, __m
   next_count += uint32_t(__builtin_popcount(refined));
 }
 
-// The coherent update's front (FrontOut, null when not asked for): where it goes and its
-// length, a local of the level loop like the output's count.
+// Where the coherent update's front goes (kFront), and its slacks (kSlack); its length is a
+// local of the level loop, like the output's count.
 struct FrontOut {
   uint32_t* entries;
   uint32_t capacity;
@@ -247,8 +247,8 @@ FAS_RT_INLINE __m512 margin16(const Constants512& k, const Nodes16& n) {
 
 // A chunk's selected nodes (`index`: each lane's node) to the output in index order, near its
 // end with a masked store (never past it), and its refined nodes' child ranges to the next list.
-// With a front, every lane not refined goes there too, the culled ones with kFlag: the scalar
-// loop's front, lane by lane.
+// With kFront every lane not refined goes to the front too, the culled ones with kFlag (the
+// scalar loop's front, lane by lane), and with slacks its slack beside it.
 template <bool kFront>
 FAS_RT_INLINE void storeChunk(const Constants512& k, const Nodes16& n, __mmask16 selected, __m512i index,
                               uint32_t* nodes, uint32_t capacity, uint32_t& count, Range* next,
@@ -355,7 +355,7 @@ struct CutWalk {
 };
 
 // A run's chunks: selected nodes to the output (index order), refined nodes' child ranges to
-// the next level list, and with kMorph the parents and morph factors.
+// the next level list, with kMorph the parents and morph factors, with kFront the front.
 // With kSlack (instead of kMorph: the same lists) each front entry's slack: the smaller of its
 // own decision margin and its parent's, which the refined lanes leave beside their child
 // ranges as kMorph leaves proj.

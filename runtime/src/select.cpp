@@ -376,8 +376,9 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
     // give too; the front with culled nodes comes from the AVX-512 kernel or the scalar loop.
     const bool simd_front = state && !p.cull && full_output && selectSimdActive();
     if (state && full_output && selectKernel() == SelectKernel::Avx512) {
-      // The AVX-512 kernel writes the front and its slacks (their lists beside the ranges are
-      // the morph output's, which writeMorph then fills in a pass of its own).
+      // The AVX-512 kernel writes the front and its slacks. The lists beside the ranges then
+      // carry the parents' margins, so parents and morph factors, when asked for, come from
+      // writeMorph's own pass.
       const bool with_slacks = state->slack && state->spare_slack;
       const detail::FrontRequest request{state->spare, &fronts, with_slacks ? state->spare_slack : nullptr, &lists};
       s = detail::cutFromRootsAvx512(out, v, p, list_a, list_b, detail::kNoLimit, over, with_slacks ? nullptr : morph,
