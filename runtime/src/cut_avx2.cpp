@@ -37,7 +37,7 @@ namespace detail {
 bool avx2Available() { return false; }
 // Never called: avx2Available() is false.
 Status cutFromRootsAvx2(CutOutput&, const HierarchyView&, const Prepared&, Range*, Range*, uint32_t, bool&,
-                        const MorphLists*) {
+                        const MorphLists*, const FrontRequest*) {
   return Status::BadParams;
 }
 uint32_t writeMorphAvx2(CutOutput&, const HierarchyView&, const Prepared&) { return 0; }
@@ -154,10 +154,12 @@ FAS_RT_INLINE void initConstants(Constants256& k, const Prepared& p) {
 // frustumTest() (select_internal.h). Vectors el, r, d2 and inside are in kLaneNode order, cc
 // and fc and the masks in node order.
 struct Nodes8 {
-  __m256 el, r, d2;
-  __m256i cc, fc, inside;
+  __m256 x, y, z, el, r, d2;
+  __m256i cc, ccl, fc, inside;
   unsigned refine;    // visible and needs refinement
   unsigned selected;  // visible and needs none
+  unsigned valid;     // lanes of the run
+  unsigned kept;      // visible
   bool range_inside, test_planes;
 };
 
@@ -192,8 +194,10 @@ FAS_RT_INLINE Nodes8 evaluate8(const Constants256& k, const HierarchyView& v, ui
   const __m256 y = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
   const __m256 z = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
   n.r = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+  n.x = x, n.y = y, n.z = z;
   n.el = _mm256_permutevar8x32_ps(e, k.to_lanes);
   const __m256i ccl = _mm256_permutevar8x32_epi32(n.cc, k.to_lanes);
+  n.ccl = ccl;
   __m256i keep = _mm256_permutevar8x32_epi32(valid, k.to_lanes);
 
   // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2) & (cc != 0).
@@ -224,7 +228,44 @@ FAS_RT_INLINE Nodes8 evaluate8(const Constants256& k, const HierarchyView& v, ui
   const __m256i select_i = _mm256_andnot_si256(refine_i, keep);
   n.refine = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(refine_i))];
   n.selected = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(select_i))];
+  n.valid = (1u << lanes) - 1u;
+  n.kept = kTables.by_node[_mm256_movemask_ps(_mm256_castsi256_ps(keep))];
   return n;
+}
+
+// decisionMargin() (select.cpp) of eight nodes, in node order: the same operations in the
+// same order, lane by lane, each min written so that a NaN candidate leaves the margin as
+// std::min does.
+FAS_RT_INLINE __m256 margin8(const Constants256& k, const Nodes8& n, bool cull) {
+  const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff)), eps = _mm256_set1_ps(1e-5f);
+  __m256 margin = _mm256_set1_ps(INFINITY);
+  if (cull) {
+    for (int j = 0; j < 6; ++j) {
+      const __m256* q4 = k.plane + 4 * j;
+      const __m256 ax = _mm256_mul_ps(q4[0], n.x), ay = _mm256_mul_ps(q4[1], n.y), az = _mm256_mul_ps(q4[2], n.z);
+      const __m256 dist = _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(ax, ay), az), q4[3]);
+      const __m256 sum = _mm256_add_ps(
+          _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(_mm256_and_ps(ax, abs_mask), _mm256_and_ps(ay, abs_mask)),
+                                      _mm256_and_ps(az, abs_mask)),
+                        _mm256_and_ps(q4[3], abs_mask)),
+          n.r);
+      margin = _mm256_min_ps(_mm256_sub_ps(_mm256_and_ps(_mm256_add_ps(dist, n.r), abs_mask), _mm256_mul_ps(eps, sum)),
+                             margin);
+    }
+  }
+  const __m256 q = _mm256_mul_ps(n.el, k.s_over_tau);
+  const __m256 live = _mm256_and_ps(
+      _mm256_and_ps(_mm256_cmp_ps(n.el, k.zero, _CMP_GT_OQ), _mm256_cmp_ps(q, k.min_distance, _CMP_GT_OQ)),
+      _mm256_castsi256_ps(_mm256_andnot_si256(_mm256_cmpeq_epi32(n.ccl, k.zero_i), k.ones)));
+  const __m256 dc = _mm256_sqrt_ps(n.d2);
+  const __m256 kr = _mm256_add_ps(q, n.r);
+  const __m256 sum = _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(_mm256_add_ps(dc, kr), _mm256_and_ps(n.x, abs_mask)),
+                                                 _mm256_and_ps(n.y, abs_mask)),
+                                   _mm256_and_ps(n.z, abs_mask));
+  const __m256 error_margin = _mm256_sub_ps(_mm256_and_ps(_mm256_sub_ps(dc, kr), abs_mask), _mm256_mul_ps(eps, sum));
+  margin = _mm256_blendv_ps(margin, _mm256_min_ps(error_margin, margin), live);
+  const __m256i to_nodes = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);  // inverse of to_lanes
+  return _mm256_permutevar8x32_ps(margin, to_nodes);
 }
 
 // Child ranges of the `refined` nodes (node-order bits), in index order, with their inside
@@ -361,15 +402,12 @@ FAS_RT_TARGET void bucketPass256(BucketPass& s, const HierarchyView& v, const Pr
 
 namespace {
 
-// Parents and morph factors of a chunk's selected nodes (MorphLists in select_internal.h), as
-// writeMorph16 of cut_avx512.cpp: a lane's level-list entry is `range` plus the parent
-// changes up to it, its parent's proj that entry's slot of proj_cur. Returns the chunk's own
-// proj in node order (zero when only parents are asked for).
-FAS_RT_INLINE __m256 writeMorph8(const Constants256& k, const HierarchyView& v, const Nodes8& n, uint32_t base,
-                                 uint32_t lanes, uint32_t count, uint32_t capacity, float tau, CutOutput& out,
-                                 MorphChunk& m) {
+// Each lane's parent (in `parent`) and the value its parent left in m.proj_cur beside the
+// lane's range, in node order (parentValues16 of cut_avx512.cpp). Advances m past the chunk.
+FAS_RT_INLINE __m256 parentValues8(const Constants256& k, const HierarchyView& v, uint32_t base, uint32_t lanes,
+                                   MorphChunk& m, __m256i& parent) {
   const __m256i valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(lanes)), k.lane);
-  const __m256i parent = base + 8 <= v.node_count ? loadu(v.parent + base) : maskload(v.parent + base, valid);
+  parent = base + 8 <= v.node_count ? loadu(v.parent + base) : maskload(v.parent + base, valid);
   // Lane l's entry: `range` + the parent changes in lanes 0..l (a prefix sum in three steps).
   // A change at lane 0 moves `range` itself, so that the window of eight entries from it
   // covers every lane.
@@ -388,6 +426,17 @@ FAS_RT_INLINE __m256 writeMorph8(const Constants256& k, const HierarchyView& v, 
   const __m256 pp = _mm256_permutevar8x32_ps(_mm256_loadu_ps(m.proj_cur + m.range), rank);
   m.range += uint32_t(__builtin_popcount(unsigned(_mm256_movemask_ps(_mm256_castsi256_ps(change)))));
   m.last_parent = v.parent[base + lanes - 1];
+  return pp;
+}
+
+// Parents and morph factors of a chunk's selected nodes (MorphLists in select_internal.h), as
+// writeMorph16 of cut_avx512.cpp: each lane's parent's proj from parentValues8. Returns the
+// chunk's own proj in node order (zero when only parents are asked for).
+FAS_RT_INLINE __m256 writeMorph8(const Constants256& k, const HierarchyView& v, const Nodes8& n, uint32_t base,
+                                 uint32_t lanes, uint32_t count, uint32_t capacity, float tau, CutOutput& out,
+                                 MorphChunk& m) {
+  __m256i parent;
+  const __m256 pp = parentValues8(k, v, base, lanes, m, parent);
 
   const __m256i perm = compressPermutation(n.selected);
   const uint32_t chosen_count = uint32_t(__builtin_popcount(n.selected));
@@ -427,9 +476,14 @@ FAS_RT_INLINE __m256 writeMorph8(const Constants256& k, const HierarchyView& v, 
   return pn;
 }
 
-template <bool kMorph>
+// kMorph: parents and morph factors; kFront: the coherent update's front (FrontRequest), with
+// kSlack its slacks, whose parents' margins take the morph lists' place beside the ranges.
+template <bool kMorph, bool kSlack, bool kFront>
 FAS_RT_TARGET Status cutLevels256(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a,
-                                  Range* list_b, uint32_t limit, bool& over_limit, const MorphLists* morph) {
+                                  Range* list_b, uint32_t limit, bool& over_limit, const MorphLists* morph,
+                                  const FrontRequest* front) {
+  static_assert(!(kMorph && kSlack), "morph output and slacks share the lists beside the ranges");
+  static_assert(kFront || !kSlack, "slacks go beside a front");
   Range* cur = list_a;
   Range* next = list_b;
   cur[0] = Range{0, v.root_count};
@@ -439,10 +493,15 @@ FAS_RT_TARGET Status cutLevels256(CutOutput& out, const HierarchyView& v, const 
   uint32_t* const nodes = out.nodes;
   Constants256 k;
   initConstants(k, p);
-  float* proj_cur = kMorph ? morph->proj_a : nullptr;
-  float* proj_next = kMorph ? morph->proj_b : nullptr;
-  if (kMorph) proj_cur[0] = 0.f;  // the roots' range: no parent (their factor is 1)
+  float* proj_cur = kMorph || kSlack ? morph->proj_a : nullptr;
+  float* proj_next = kMorph || kSlack ? morph->proj_b : nullptr;
+  if (kMorph) proj_cur[0] = 0.f;       // the roots' range: no parent (their factor is 1)
+  if (kSlack) proj_cur[0] = INFINITY;  // ... and no parent's margin
   const bool want_proj = kMorph && out.morph;
+  uint32_t* const front_entries = kFront ? front->entries : nullptr;
+  float* const front_slack = kSlack ? front->slack : nullptr;
+  const uint32_t front_capacity = v.leaf_count;
+  uint32_t fronts = 0;
 
   over_limit = false;
   while (cur_count) {
@@ -454,22 +513,55 @@ FAS_RT_TARGET Status cutLevels256(CutOutput& out, const HierarchyView& v, const 
     uint32_t next_count = 0;
     for (uint32_t i = 0; i < cur_count; ++i) {
       MorphChunk m{proj_cur, i, 0};
-      if (kMorph && i + kPrefetchDistance < cur_count) prefetch(v.parent + cur[i + kPrefetchDistance].first);
+      if ((kMorph || kSlack) && i + kPrefetchDistance < cur_count) prefetch(v.parent + cur[i + kPrefetchDistance].first);
       const Run run = takeRun(cur, cur_count, i, v.bounds, v.error, v.child_count, v.first_child);
       visited += run.end - run.first;
-      if (kMorph) m.last_parent = v.parent[run.first];
+      if (kMorph || kSlack) m.last_parent = v.parent[run.first];
       for (uint32_t base = run.first; base < run.end; base += 8) {
         const Nodes8 n = evaluate8(k, v, base, run.end, run.inside, p.cull);
+        const uint32_t lanes = run.end - base < 8 ? run.end - base : 8;
         if (kMorph) {
-          const uint32_t lanes = run.end - base < 8 ? run.end - base : 8;
           const __m256 pn = writeMorph8(k, v, n, base, lanes, count, capacity, out.threshold, out, m);
           // The refined nodes' proj beside their child ranges (whole vectors: kListSlack).
           if (want_proj && n.refine)
             _mm256_storeu_ps(proj_next + next_count, _mm256_permutevar8x32_ps(pn, compressPermutation(n.refine)));
         }
+        const __m256i index = _mm256_add_epi32(_mm256_set1_epi32(int(base)), k.lane);
+        if (kFront) {
+          // Every lane not refined, the culled ones with kFlag: the scalar loop's front.
+          const unsigned lanes_out = n.valid & ~n.refine;
+          const __m256i culled = _mm256_cmpeq_epi32(
+              _mm256_and_si256(_mm256_set1_epi32(int(n.valid & ~n.kept)), k.bit), k.bit);
+          const __m256i perm = compressPermutation(lanes_out);
+          const __m256i entries = _mm256_permutevar8x32_epi32(_mm256_or_si256(index, _mm256_and_si256(culled, k.flag)), perm);
+          const uint32_t entry_count = uint32_t(__builtin_popcount(lanes_out));
+          __m256 slacks = k.zero;
+          if (kSlack) {
+            __m256i parent;
+            const __m256 parent_margin = parentValues8(k, v, base, lanes, m, parent);
+            const __m256 own = margin8(k, n, p.cull);
+            // std::min(own, parent_margin), as fillSlacks.
+            slacks = _mm256_permutevar8x32_ps(_mm256_min_ps(parent_margin, own), perm);
+            if (n.refine)
+              _mm256_storeu_ps(proj_next + next_count, _mm256_permutevar8x32_ps(own, compressPermutation(n.refine)));
+          }
+          if (fronts + 8 <= front_capacity) {
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(front_entries + fronts), entries);
+            if (kSlack) _mm256_storeu_ps(front_slack + fronts, slacks);
+          } else {
+            alignas(32) uint32_t tail[8];
+            alignas(32) float tail_slack[8];
+            _mm256_store_si256(reinterpret_cast<__m256i*>(tail), entries);
+            _mm256_store_ps(tail_slack, slacks);
+            for (uint32_t c = 0; c < entry_count; ++c) {
+              front_entries[fronts + c] = tail[c];
+              if (kSlack) front_slack[fronts + c] = tail_slack[c];
+            }
+          }
+          fronts += entry_count;
+        }
         // Selected nodes, in index order.
-        const __m256i chosen = _mm256_permutevar8x32_epi32(_mm256_add_epi32(_mm256_set1_epi32(int(base)), k.lane),
-                                                           compressPermutation(n.selected));
+        const __m256i chosen = _mm256_permutevar8x32_epi32(index, compressPermutation(n.selected));
         const uint32_t chosen_count = uint32_t(__builtin_popcount(n.selected));
         if (count + 8 <= capacity) {
           _mm256_storeu_si256(reinterpret_cast<__m256i*>(nodes + count), chosen);
@@ -485,21 +577,26 @@ FAS_RT_TARGET Status cutLevels256(CutOutput& out, const HierarchyView& v, const 
     Range* swap = cur;
     cur = next;
     next = swap;
-    if (kMorph) std::swap(proj_cur, proj_next);
+    if (kMorph || kSlack) std::swap(proj_cur, proj_next);
     cur_count = next_count;
   }
   out.count = count;
   out.visited = visited;
+  if (kFront) *front->count = fronts;
   return Status::Ok;
 }
 
 }  // namespace
 
 Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
-                        uint32_t limit, bool& over_limit, const MorphLists* morph) {
-  if (morph)
-    return cutLevels256<true>(out, v, p, list_a, list_b, limit, over_limit, morph);
-  return cutLevels256<false>(out, v, p, list_a, list_b, limit, over_limit, nullptr);
+                        uint32_t limit, bool& over_limit, const MorphLists* morph, const FrontRequest* front) {
+  // Each output a template flag, so that the plain cut carries none of the others' work.
+  if (front && front->slack)
+    return cutLevels256<false, true, true>(out, v, p, list_a, list_b, limit, over_limit, front->lists, front);
+  if (front && morph) return cutLevels256<true, false, true>(out, v, p, list_a, list_b, limit, over_limit, morph, front);
+  if (front) return cutLevels256<false, false, true>(out, v, p, list_a, list_b, limit, over_limit, nullptr, front);
+  if (morph) return cutLevels256<true, false, false>(out, v, p, list_a, list_b, limit, over_limit, morph, nullptr);
+  return cutLevels256<false, false, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr, nullptr);
 }
 
 FAS_RT_TARGET uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p) {

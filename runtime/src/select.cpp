@@ -372,29 +372,25 @@ Status selectImpl(CutOutput& out, CutState* state, const HierarchyView& v, const
     bool over = false;  // never set without a limit
     bool slacks_written = false;
     const bool full_output = out.capacity >= v.leaf_count;
-    // Without culling a front is the selected nodes in the cut's order, which the SIMD kernels
-    // give too; the front with culled nodes comes from the AVX-512 kernel or the scalar loop.
-    const bool simd_front = state && !p.cull && full_output && selectSimdActive();
-    if (state && full_output && selectKernel() == SelectKernel::Avx512) {
-      // The AVX-512 kernel writes the front and its slacks. The lists beside the ranges then
-      // carry the parents' margins, so parents and morph factors, when asked for, come from
-      // writeMorph's own pass.
+    const SelectKernel kernel = selectKernel();
+    if (state && full_output && kernel != SelectKernel::Scalar) {
+      // The SIMD kernel writes the front (the selected and the culled nodes) and its slacks.
+      // The lists beside the ranges then carry the parents' margins, so parents and morph
+      // factors, when asked for, come from writeMorph's own pass.
       const bool with_slacks = state->slack && state->spare_slack;
       const detail::FrontRequest request{state->spare, &fronts, with_slacks ? state->spare_slack : nullptr, &lists};
-      s = detail::cutFromRootsAvx512(out, v, p, list_a, list_b, detail::kNoLimit, over, with_slacks ? nullptr : morph,
-                                     &request);
-      morph_written = !with_slacks && morph != nullptr;
+      const detail::MorphLists* kernel_morph = with_slacks ? nullptr : morph;
+      s = kernel == SelectKernel::Avx512
+              ? detail::cutFromRootsAvx512(out, v, p, list_a, list_b, detail::kNoLimit, over, kernel_morph, &request)
+              : detail::cutFromRootsAvx2(out, v, p, list_a, list_b, detail::kNoLimit, over, kernel_morph, &request);
+      morph_written = kernel_morph != nullptr;
       slacks_written = with_slacks;
-    } else if (state && !simd_front) {
+    } else if (state) {
       s = cutFromRoots<true>(out, state->spare, &fronts, v, p, list_a, list_b, detail::kNoLimit, over, nullptr,
                              morph_written);
     } else {
       s = cutFromRoots<false>(out, nullptr, nullptr, v, p, list_a, list_b, detail::kNoLimit, over, morph,
                               morph_written);
-      if (simd_front && s == Status::Ok) {
-        std::memcpy(state->spare, out.nodes, sizeof(uint32_t) * out.count);
-        fronts = out.count;
-      }
     }
     if (state) {
       if (s == Status::Ok) {

@@ -171,28 +171,6 @@ struct MorphChunk {
   uint32_t last_parent;  // parent of the lane before it (the run's first parent at a run's start)
 };
 
-// The from-roots threshold cut without a front (plain, or a budget's first attempt), with
-// out.capacity >= leaf_count, evaluated eight nodes at a time with AVX2 (cut_avx2.cpp). Same node set, order and `visited` as the
-// scalar loop: the same float operations in the same order (no contraction into FMA), so
-// the decisions are bit-identical. Lists hold leaf_count + kListSlack ranges.
-// Only call when avx2Available().
-bool avx2Available();
-// With limit < kNoLimit the cut stops as soon as it is certain to hold more than `limit`
-// nodes (sets over_limit, returns Ok with an unusable output): see overLimit().
-// With `morph` (only when out.parents or out.morph is set), those not null are written too
-// (MorphLists).
-Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
-                        uint32_t limit, bool& over_limit, const MorphLists* morph);
-// The budgeted cut of select.h (budget.cpp): `scratch` holds at least 20 * leaf_count + 256
-// bytes, 8-byte aligned. Returns Ok or BufferTooSmall (out.capacity).
-// `start_hint` (may be null; CutState::budget_bucket): in, a bucket to start the fast start
-// from, skipping its counting pass (the previous frame's stop: any value gives the same
-// cut); out, the bucket where this budget stopped, kNoBucket when it did not stop or the
-// fast start did not apply.
-constexpr uint32_t kNoBucket = 0xffffffffu;
-Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget, void* scratch,
-                     uint32_t* start_hint);
-
 // The coherent update's front from a cut (room for leaf_count entries each): the selected
 // nodes and the culled ones (kFlag set) in the cut's order, as the scalar loop's kFront
 // writes them, their number in *count; with `slack`, each entry's slack as fillSlacks gives
@@ -204,6 +182,30 @@ struct FrontRequest {
   float* slack = nullptr;
   const MorphLists* lists = nullptr;
 };
+
+// The from-roots threshold cut (plain, or a budget's first attempt; with a front and no limit,
+// the front too), with
+// out.capacity >= leaf_count, evaluated eight nodes at a time with AVX2 (cut_avx2.cpp). Same node set, order and `visited` as the
+// scalar loop: the same float operations in the same order (no contraction into FMA), so
+// the decisions are bit-identical. Lists hold leaf_count + kListSlack ranges.
+// Only call when avx2Available().
+bool avx2Available();
+// With limit < kNoLimit the cut stops as soon as it is certain to hold more than `limit`
+// nodes (sets over_limit, returns Ok with an unusable output): see overLimit().
+// With `morph` (only when out.parents or out.morph is set), those not null are written too
+// (MorphLists).
+Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
+                        uint32_t limit, bool& over_limit, const MorphLists* morph,
+                        const FrontRequest* front = nullptr);
+// The budgeted cut of select.h (budget.cpp): `scratch` holds at least 20 * leaf_count + 256
+// bytes, 8-byte aligned. Returns Ok or BufferTooSmall (out.capacity).
+// `start_hint` (may be null; CutState::budget_bucket): in, a bucket to start the fast start
+// from, skipping its counting pass (the previous frame's stop: any value gives the same
+// cut); out, the bucket where this budget stopped, kNoBucket when it did not stop or the
+// fast start did not apply.
+constexpr uint32_t kNoBucket = 0xffffffffu;
+Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, uint32_t budget, void* scratch,
+                     uint32_t* start_hint);
 
 // The same cut sixteen nodes at a time with AVX-512 (cut_avx512.cpp), bit-identical too.
 // Only call when avx512Available(). With a front (no limit) it writes that too; with slacks,
