@@ -25,7 +25,7 @@ struct Prepared {
   bool cull;
   float planes[24];    // normalized
   // The same planes by component, padded to 8 with copies of plane 0 (a min over the copies
-  // is unchanged): decisionMargin's loop over them vectorizes.
+  // is unchanged), for decisionMargin's four planes at a time.
   float plane_x[8], plane_y[8], plane_z[8], plane_w[8];
 };
 
@@ -183,11 +183,11 @@ struct FrontRequest {
   const MorphLists* lists = nullptr;
 };
 
-// The from-roots threshold cut (plain, or a budget's first attempt; with a front and no limit,
-// the front too), with
-// out.capacity >= leaf_count, evaluated eight nodes at a time with AVX2 (cut_avx2.cpp). Same node set, order and `visited` as the
-// scalar loop: the same float operations in the same order (no contraction into FMA), so
-// the decisions are bit-identical. Lists hold leaf_count + kListSlack ranges.
+// The from-roots threshold cut (plain, or a budget's first attempt; with a front and no
+// limit, the front too), with out.capacity >= leaf_count, evaluated eight nodes at a time
+// with AVX2 (cut_avx2.cpp). Same node set, order and `visited` as the scalar loop: the same
+// float operations in the same order (no contraction into FMA), so the decisions are
+// bit-identical. Lists hold leaf_count + kListSlack ranges.
 // Only call when avx2Available().
 bool avx2Available();
 // With limit < kNoLimit the cut stops as soon as it is certain to hold more than `limit`

@@ -5,11 +5,11 @@
 //     extent, r_j^2 / 4 along every direction in its plane (the paper fits "based on their
 //     positions and sizes"; on noisy scans a few centers tilt the centers' plane,
 //     docs/algorithm.md "The plane of the disks"). Oriented to agree with the area-weighted
-//     mean of the member normals (paper-notes 5). Degenerate fits
-//     (second-smallest eigenvalue ~ 0: with the centers only, two members or collinear centers;
-//     with the disks, only collinear centers of disks tiny against their distances) use the
-//     mean normal made orthogonal to the line of centers, so the plane still holds the centers
-//     (or the mean normal itself when it is parallel to that line);
+//     mean of the member normals (paper-notes 5). Degenerate fits (second-smallest eigenvalue
+//     ~ 0: with the centers only, two members or collinear centers; with the disks, only
+//     collinear centers of disks tiny against their distances) use the mean normal made
+//     orthogonal to the line of centers, so the plane still holds the centers (or the mean
+//     normal itself when it is parallel to that line);
 //   - position: Eq. 7 (the |r_j^2 n_j . n_P|-weighted mean of the centers projected onto P);
 //   - radius: Eq. 8 literally adds the *minor* semi-axis |r_j n_j . n_P| of a member's projected
 //     disk, which can leave the major axis uncovered where members are tilted (paper-notes 4).
@@ -55,9 +55,8 @@ struct RepresentativeInfo {
 };
 
 // Area-weighted least-squares plane of the member centers, or of the member disks (of_disks):
-// centroid (out_point) and unit normal (out_normal), oriented along the
-// area-weighted mean normal. Returns false if the fit was degenerate and the fallback normal
-// was used.
+// centroid (out_point) and unit normal (out_normal), oriented along the area-weighted mean
+// normal. Returns false if the fit was degenerate and the fallback normal was used.
 bool fitPlane(float out_point[3], float out_normal[3], const SurfelArrays& s, const uint32_t* members, size_t count,
               bool of_disks = false);
 

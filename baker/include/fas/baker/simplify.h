@@ -45,8 +45,9 @@ struct SimplifyConfig {
   // [Limit] bool. false (default): the representative's plane is the area-weighted
   // least-squares plane of the member centers; true: of the member disks (their centers and
   // their extent, each weighted by its area). On noisy scans the disks' plane covers more and
-  // renders better; on the meshes it trades per-surfel color error for image quality, and the
-  // guards were tuned with the centers' plane. docs/algorithm.md "The plane of the disks".
+  // renders better, on geometry-only meshes it is better at every level; on colored meshes it
+  // trades per-surfel color error for image quality, and the guards were tuned with the
+  // centers' plane. docs/algorithm.md "The plane of the disks".
   bool plane_of_disks = false;
   // [Limit] bool. true: the radius of Eq. 8 as printed (adds the minor semi-axis of a tilted
   // member); false (default): the covering radius (adds r_j). paper-notes 4.
