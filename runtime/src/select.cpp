@@ -248,7 +248,7 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
   // With capacity >= leaf_count every write is in bounds (selected nodes are disjoint subtrees).
   const bool checked = out.capacity < v.leaf_count;
   // The common case (no front, full-size output) has a SIMD kernel; the rest stays scalar
-  // (selectImpl asks the AVX-512 kernel for a front itself).
+  // (selectImpl asks the SIMD kernels for a front and its slacks itself).
   if (!kFront && !checked) {
     const SelectKernel kernel = selectKernel();
     if (kernel != SelectKernel::Scalar) morph_written = morph != nullptr;
