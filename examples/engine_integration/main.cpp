@@ -125,10 +125,13 @@ int main(int argc, char** argv) {
     out.parents = parents.data();
     out.morph = morph.data();
     out.capacity = uint32_t(nodes.size());
-    // From the roots: with morph factors every frame, the frame-coherent update
-    // (selectCutCoherent with a CutState) gains little over this and is slower on large cuts;
-    // it pays when only the nodes are needed (docs/runtime.md, "Parents and morph factors in
-    // the cut kernels"). A budget that binds does pay for it: the state carries where it stopped.
+    // From the roots: this flight closes in by 14% of its distance per frame (10% with
+    // --frames 60), and refining so much of the previous cut costs more than cutting anew
+    // (Igea, 60 frames: 20.6 against 11.8 ms in all through selectCutCoherent). The
+    // frame-coherent update (selectCutCoherent with a CutState) pays at a game's small steps,
+    // 1.3-1.4x with morph factors up to 300k surfels and even at 1M (docs/runtime.md, "Morph
+    // factors of the coherent cut"), and with a binding budget, whose state carries where it
+    // stopped.
     const fas::rt::Status s =
         budget ? fas::rt::selectCutCoherent(out, cut_state, view, params, scratch.data(), scratch.size())
                : fas::rt::selectCut(out, view, params, scratch.data(), scratch.size());

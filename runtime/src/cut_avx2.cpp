@@ -54,13 +54,16 @@ constexpr int kLaneNode[8] = {0, 2, 4, 6, 1, 3, 5, 7};
 struct Tables {
   uint8_t by_node[256];      // movemask over transposed lanes -> the same bits by node
   uint8_t compress[256][8];  // the set bits of a mask, lowest first, then zeros
-  constexpr Tables() : by_node(), compress() {
+  uint8_t rank[256][8];      // the set bits of a mask at or below each lane
+  constexpr Tables() : by_node(), compress(), rank() {
     for (int m = 0; m < 256; ++m) {
       int nodes = 0, k = 0;
       for (int i = 0; i < 8; ++i) {
-        if (!(m >> i & 1)) continue;
-        nodes |= 1 << kLaneNode[i];
-        compress[m][k++] = uint8_t(i);
+        if (m >> i & 1) {
+          nodes |= 1 << kLaneNode[i];
+          compress[m][k++] = uint8_t(i);
+        }
+        rank[m][i] = uint8_t(k);
       }
       by_node[m] = uint8_t(nodes);
     }
@@ -95,16 +98,15 @@ FAS_RT_TARGET inline void loadSpheres(const float* bounds, const uint32_t* idx, 
   r = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
 }
 
-// projected() (select_internal.h) on eight nodes: e * s / max(|c - eye| - r, kMinDistance).
-FAS_RT_TARGET inline __m256 projected8(const float* bounds, const float* error, const uint32_t* idx, __m256i idx_v,
-                                       const Prepared& p) {
+// projected() (select_internal.h) of the nodes idx[0..7] with errors e: e * s / max(|c - eye| - r,
+// kMinDistance), the max written so that NaN passes, as std::max does.
+FAS_RT_TARGET inline __m256 projected8(const float* bounds, const uint32_t* idx, __m256 e, const Prepared& p) {
   __m256 x, y, z, r;
   loadSpheres(bounds, idx, x, y, z, r);
-  const __m256 e = _mm256_i32gather_ps(error, idx_v, 4);
   const __m256 dx = _mm256_sub_ps(x, _mm256_set1_ps(p.eye[0])), dy = _mm256_sub_ps(y, _mm256_set1_ps(p.eye[1])),
                dz = _mm256_sub_ps(z, _mm256_set1_ps(p.eye[2]));
   const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
-  const __m256 d = _mm256_max_ps(_mm256_sub_ps(_mm256_sqrt_ps(d2), r), _mm256_set1_ps(kMinDistance));
+  const __m256 d = _mm256_max_ps(_mm256_set1_ps(kMinDistance), _mm256_sub_ps(_mm256_sqrt_ps(d2), r));
   return _mm256_div_ps(_mm256_mul_ps(e, _mm256_set1_ps(p.scale)), d);
 }
 
@@ -599,42 +601,66 @@ Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& 
   return cutLevels256<false, false, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr, nullptr);
 }
 
+// writeMorph() (select.cpp) eight entries at a time, the method of writeMorphAvx512: a chunk of
+// consecutive nodes loads their parents and errors as vectors, and each distinct parent of a
+// chunk is projected once; each lane takes its parent's value by its rank among the chunk's
+// changes of parent (kTables.rank).
 FAS_RT_TARGET uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p) {
   const uint32_t count = out.count - out.count % 8;
   const __m256 tau = _mm256_set1_ps(out.threshold), one = _mm256_set1_ps(1.f), zero = _mm256_setzero_ps();
-  const __m256i no_node = _mm256_set1_epi32(-1);
-  alignas(32) uint32_t node_idx[8], parent_idx[8];
-  // Selected nodes lie anywhere in the arrays: fetch a node's record, error and parent
-  // index 64 entries ahead, and its parent's record and error 32 ahead (the index has
-  // arrived by then).
-  const uint32_t* const nodes = out.nodes;
-  auto prefetchFar = [&](uint32_t k) {
-    const uint32_t m = nodes[k];
-    _mm_prefetch(reinterpret_cast<const char*>(v.bounds + 4 * size_t(m)), _MM_HINT_T0);
-    _mm_prefetch(reinterpret_cast<const char*>(v.error + m), _MM_HINT_T0);
-    _mm_prefetch(reinterpret_cast<const char*>(v.parent + m), _MM_HINT_T0);
-  };
-  auto prefetchNear = [&](uint32_t k) {
-    const uint32_t parent = v.parent[nodes[k]];
-    if (parent == kNoNode) return;
-    _mm_prefetch(reinterpret_cast<const char*>(v.bounds + 4 * size_t(parent)), _MM_HINT_T0);
-    _mm_prefetch(reinterpret_cast<const char*>(v.error + parent), _MM_HINT_T0);
-  };
+  const __m256i no_node = _mm256_set1_epi32(-1), lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i rotate_up = _mm256_setr_epi32(7, 0, 1, 2, 3, 4, 5, 6);
+  uint32_t last_parent = kNoNode;  // the previous chunk's last lane's parent and its projection
+  __m256 last_pp = one;
+  const bool per_lane = v.node_count >= kMorphPerLaneNodes;
   for (uint32_t i = 0; i < count; i += 8) {
-    if (i + 72 <= count)
-      for (uint32_t k = i + 64; k < i + 72; ++k) prefetchFar(k);
-    if (i + 40 <= count && out.morph)
-      for (uint32_t k = i + 32; k < i + 40; ++k) prefetchNear(k);
-    const __m256i n = loadu(out.nodes + i);
-    const __m256i parent = _mm256_i32gather_epi32(reinterpret_cast<const int*>(v.parent), n, 4);
+    if (i + kMorphAhead + 8 <= count) prefetchMorphEntries(v, out.nodes + i, 8, per_lane);
+    const uint32_t* const at = out.nodes + i;
+    const __m256i n = loadu(at);
+    const uint32_t first = at[0];
+    const bool run = _mm256_movemask_epi8(_mm256_cmpeq_epi32(n, _mm256_add_epi32(_mm256_set1_epi32(int(first)), lane))) == -1;
+    __m256i parent;
+    __m256 e;
+    if (run) {
+      parent = loadu(v.parent + first);
+      e = _mm256_loadu_ps(v.error + first);
+    } else {  // one load per lane, as writeMorphAvx512
+      alignas(32) uint32_t lane_parent[8];
+      alignas(32) float lane_error[8];
+      for (int l = 0; l < 8; ++l) lane_parent[l] = v.parent[at[l]], lane_error[l] = v.error[at[l]];
+      parent = _mm256_load_si256(reinterpret_cast<const __m256i*>(lane_parent));
+      e = _mm256_load_ps(lane_error);
+    }
     if (out.parents) _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.parents + i), parent);
     if (!out.morph) continue;
+    const __m256 pn = projected8(v.bounds, at, e, p);
+
+    // The chunk's distinct parents, in lane order (lane 0 against the previous chunk's last).
     const __m256i is_root = _mm256_cmpeq_epi32(parent, no_node);
-    const __m256i parent_safe = _mm256_andnot_si256(is_root, parent);  // roots read node 0, unused
-    _mm256_store_si256(reinterpret_cast<__m256i*>(node_idx), n);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(parent_idx), parent_safe);
-    const __m256 pn = projected8(v.bounds, v.error, node_idx, n, p);
-    const __m256 pp = projected8(v.bounds, v.error, parent_idx, parent_safe, p);
+    const __m256i before = _mm256_blend_epi32(_mm256_permutevar8x32_epi32(parent, rotate_up),
+                                              _mm256_set1_epi32(int(last_parent)), 1);
+    const unsigned change = unsigned(_mm256_movemask_ps(_mm256_castsi256_ps(
+                                _mm256_xor_si256(_mm256_cmpeq_epi32(parent, before), _mm256_set1_epi32(-1)))));
+    __m256 pp = last_pp;
+    if (change) {
+      // Lanes past the distinct parents repeat the first, and roots read node 0: their factor
+      // is 1 whatever pp is.
+      alignas(32) uint32_t distinct[8];
+      alignas(32) float distinct_error[8];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(distinct),
+                         _mm256_permutevar8x32_epi32(_mm256_andnot_si256(is_root, parent), compressPermutation(change)));
+      for (int l = 0; l < 8; ++l) distinct_error[l] = v.error[distinct[l]];
+      const __m256 proj = projected8(v.bounds, distinct, _mm256_load_ps(distinct_error), p);
+      // Lane l's parent is distinct parent number rank[l] - 1, or the previous chunk's
+      // (rank 0) when lane 0 did not change.
+      const __m256i rank = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(kTables.rank[change])));
+      if (change & 1u)
+        pp = _mm256_permutevar8x32_ps(proj, _mm256_sub_epi32(rank, _mm256_set1_epi32(1)));
+      else
+        pp = _mm256_permutevar8x32_ps(_mm256_blend_ps(_mm256_permutevar8x32_ps(proj, rotate_up), last_pp, 1), rank);
+      last_parent = uint32_t(_mm256_extract_epi32(parent, 7));
+      last_pp = _mm256_permutevar8x32_ps(pp, _mm256_set1_epi32(7));
+    }
     // As writeMorph: t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
     // pp <= pn and for roots.
     __m256 t = _mm256_div_ps(_mm256_sub_ps(pp, tau), _mm256_sub_ps(pp, pn));

@@ -9,7 +9,8 @@
 // short runs can share a chunk (cutLevel512, evaluatePair16).
 // Also the budgeted cut's fast-start passes (BucketPass, select_internal.h), which share the
 // chunk evaluation (evaluate16) and the child-range append with the cut kernel.
-// And the coherent update's copy of kept entries (KeptCopy).
+// And the coherent update's copy of kept entries (KeptCopy), and writeMorph()'s separate pass
+// (writeMorphAvx512) for the outputs the kernel does not write morph factors into.
 
 #include "select_internal.h"
 
@@ -32,6 +33,7 @@ Status cutFromRootsAvx512(CutOutput&, const HierarchyView&, const Prepared&, Ran
 }
 void bucketPassAvx512(BucketPass&, const HierarchyView&, const Prepared&, Range*, Range*, bool) {}
 uint32_t copyKeptAvx512(const KeptCopy&, uint32_t i, uint32_t, uint32_t&, uint32_t&) { return i; }
+uint32_t writeMorphAvx512(CutOutput&, const HierarchyView&, const Prepared&) { return 0; }
 
 #else
 
@@ -608,6 +610,134 @@ Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared
                   : cutLevels512<false, true, false, false>(out, v, p, list_a, list_b, limit, over_limit, morph, nullptr);
   return p.cull ? cutLevels512<true, false, false, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr, nullptr)
                 : cutLevels512<false, false, false, false>(out, v, p, list_a, list_b, limit, over_limit, nullptr, nullptr);
+}
+
+// Four (x, y, z, r) records, of the nodes idx[0..3], as one vector (a bounds vector's layout).
+FAS_RT_INLINE __m512 records4(const float* bounds, const uint32_t* idx) {
+  __m512 b = _mm512_castps128_ps512(_mm_loadu_ps(bounds + 4 * size_t(idx[0])));
+  b = _mm512_insertf32x4(b, _mm_loadu_ps(bounds + 4 * size_t(idx[1])), 1);
+  b = _mm512_insertf32x4(b, _mm_loadu_ps(bounds + 4 * size_t(idx[2])), 2);
+  return _mm512_insertf32x4(b, _mm_loadu_ps(bounds + 4 * size_t(idx[3])), 3);
+}
+
+// projected() (select_internal.h) of sixteen nodes whose bounds records are b0-b3 and errors e.
+FAS_RT_INLINE __m512 projected16(const Constants512& k, __m512 b0, __m512 b1, __m512 b2, __m512 b3, __m512 e) {
+  const __m512 xy01 = _mm512_permutex2var_ps(b0, k.pick_xy, b1), zr01 = _mm512_permutex2var_ps(b0, k.pick_zr, b1);
+  const __m512 xy23 = _mm512_permutex2var_ps(b2, k.pick_xy, b3), zr23 = _mm512_permutex2var_ps(b2, k.pick_zr, b3);
+  const __m512 dx = _mm512_sub_ps(_mm512_permutex2var_ps(xy01, k.low_halves, xy23), k.ex);
+  const __m512 dy = _mm512_sub_ps(_mm512_permutex2var_ps(xy01, k.high_halves, xy23), k.ey);
+  const __m512 dz = _mm512_sub_ps(_mm512_permutex2var_ps(zr01, k.low_halves, zr23), k.ez);
+  const __m512 r = _mm512_permutex2var_ps(zr01, k.high_halves, zr23);
+  const __m512 d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
+  // max written so that NaN passes, as std::max(x, kMinDistance) does.
+  const __m512 dist = _mm512_max_ps(k.min_distance, _mm512_sub_ps(_mm512_sqrt_ps(d2), r));
+  return _mm512_div_ps(_mm512_mul_ps(e, k.scale), dist);
+}
+
+// writeMorph() (select.cpp) sixteen entries at a time. The output of a coherent update is in
+// front order, where node indices mostly ascend in runs of siblings and neighbouring subtrees
+// (on Igea's 1M cut 82% of the groups of eight are consecutive nodes): such a chunk takes
+// whole-vector loads; any other, one load per record. Each distinct parent of a chunk is
+// projected once, in lane order (parents of consecutive entries repeat): the lanes take theirs
+// by the rank of their parent among the chunk's changes of parent, as parentValues16 does.
+FAS_RT_TARGET uint32_t writeMorphAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p) {
+  Constants512 k;
+  initConstants(k, p);
+  const uint32_t count = out.count - out.count % 16;
+  const __m512 one = _mm512_set1_ps(1.f), tau = _mm512_set1_ps(out.threshold);
+  const __m512i no_node = _mm512_set1_epi32(-1), zero_i = _mm512_setzero_si512(), one_i = _mm512_set1_epi32(1);
+  alignas(64) uint32_t idx[16];
+  uint32_t last_parent = kNoNode;  // the previous chunk's last lane's parent and its projection
+  __m512 last_pp = one;
+  const bool per_lane = v.node_count >= kMorphPerLaneNodes;
+  for (uint32_t i = 0; i < count; i += 16) {
+    if (i + kMorphAhead + 16 <= count) prefetchMorphEntries(v, out.nodes + i, 16, per_lane);
+    const __m512i n = _mm512_loadu_si512(out.nodes + i);
+    const uint32_t first = out.nodes[i];
+    const bool run = _mm512_cmpeq_epi32_mask(n, _mm512_add_epi32(_mm512_set1_epi32(int(first)), k.lane)) == 0xffff;
+    __m512i parent;
+    __m512 e, b0, b1, b2, b3;
+    if (run) {
+      parent = _mm512_loadu_si512(v.parent + first);
+      if (!out.morph) {
+        _mm512_storeu_si512(out.parents + i, parent);
+        continue;
+      }
+      const float* b = v.bounds + 4 * size_t(first);
+      e = _mm512_loadu_ps(v.error + first);
+      b0 = _mm512_loadu_ps(b), b1 = _mm512_loadu_ps(b + 16), b2 = _mm512_loadu_ps(b + 32), b3 = _mm512_loadu_ps(b + 48);
+    } else {
+      // One load per lane (gathers were no faster here, and are slow on CPUs with the gather
+      // data sampling mitigation).
+      alignas(64) uint32_t lane_parent[16];
+      alignas(64) float lane_error[16];
+      const uint32_t* const at = out.nodes + i;
+      for (int l = 0; l < 16; ++l) lane_parent[l] = v.parent[at[l]];
+      parent = _mm512_load_si512(lane_parent);
+      if (!out.morph) {
+        _mm512_storeu_si512(out.parents + i, parent);
+        continue;
+      }
+      for (int l = 0; l < 16; ++l) lane_error[l] = v.error[at[l]];
+      e = _mm512_load_ps(lane_error);
+      _mm512_store_si512(idx, n);
+      b0 = records4(v.bounds, idx), b1 = records4(v.bounds, idx + 4);
+      b2 = records4(v.bounds, idx + 8), b3 = records4(v.bounds, idx + 12);
+    }
+    if (out.parents) _mm512_storeu_si512(out.parents + i, parent);
+    const __m512 pn = projected16(k, b0, b1, b2, b3, e);
+
+    // The chunk's distinct parents, in lane order: the lanes whose parent is not the previous
+    // lane's (lane 0 against the previous chunk's last).
+    const __mmask16 is_root = _mm512_cmpeq_epi32_mask(parent, no_node);
+    const __m512i before = _mm512_alignr_epi32(parent, _mm512_set1_epi32(int(last_parent)), 15);
+    const __mmask16 change = _mm512_cmpneq_epi32_mask(parent, before);
+    const uint32_t changes = uint32_t(__builtin_popcount(change));
+    __m512 pp = last_pp;
+    if (changes) {
+      // Lanes past the distinct parents are zero (node 0), and so are roots: their factor is
+      // 1 whatever pp is.
+      _mm512_store_si512(idx, _mm512_maskz_compress_epi32(change, _mm512_mask_mov_epi32(parent, is_root, zero_i)));
+      __m512 q0, q1 = k.zero, q2 = k.zero, q3 = k.zero;
+      __m512 pe;
+      if (changes <= 4) {  // the common case: sixteen siblings or a few sibling groups
+        q0 = records4(v.bounds, idx);
+        pe = _mm512_castps128_ps512(_mm_setr_ps(v.error[idx[0]], v.error[idx[1]], v.error[idx[2]], v.error[idx[3]]));
+      } else {
+        q0 = records4(v.bounds, idx), q1 = records4(v.bounds, idx + 4);
+        q2 = records4(v.bounds, idx + 8), q3 = records4(v.bounds, idx + 12);
+        alignas(64) float parent_error[16];
+        for (int l = 0; l < 16; ++l) parent_error[l] = v.error[idx[l]];
+        pe = _mm512_load_ps(parent_error);
+      }
+      const __m512 proj = projected16(k, q0, q1, q2, q3, pe);
+      // Lane l's parent is distinct parent number (changes in lanes 0..l) - 1, or the previous
+      // chunk's when lane 0 did not change.
+      __m512i rank = _mm512_maskz_mov_epi32(change, one_i);
+      rank = _mm512_add_epi32(rank, _mm512_alignr_epi32(rank, zero_i, 15));
+      rank = _mm512_add_epi32(rank, _mm512_alignr_epi32(rank, zero_i, 14));
+      rank = _mm512_add_epi32(rank, _mm512_alignr_epi32(rank, zero_i, 12));
+      rank = _mm512_add_epi32(rank, _mm512_alignr_epi32(rank, zero_i, 8));
+      if (change & 1u) {
+        pp = _mm512_permutexvar_ps(_mm512_sub_epi32(rank, one_i), proj);
+      } else {  // lanes before the first change keep the previous chunk's value (rank 0)
+        const __m512 shifted = _mm512_castsi512_ps(
+            _mm512_alignr_epi32(_mm512_castps_si512(proj), _mm512_castps_si512(last_pp), 15));
+        pp = _mm512_permutexvar_ps(rank, shifted);
+      }
+      last_parent = uint32_t(_mm_extract_epi32(_mm512_extracti32x4_epi32(parent, 3), 3));
+      last_pp = _mm512_permutexvar_ps(_mm512_set1_epi32(15), pp);
+    }
+    // As writeMorph(): t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
+    // pp <= pn and for roots.
+    __m512 t = _mm512_div_ps(_mm512_sub_ps(pp, tau), _mm512_sub_ps(pp, pn));
+    t = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(t, k.zero, _CMP_GE_OQ), t);
+    t = _mm512_mask_mov_ps(t, _mm512_cmp_ps_mask(t, one, _CMP_GT_OQ), one);
+    t = _mm512_mask_mov_ps(one, _mm512_cmp_ps_mask(pp, pn, _CMP_GT_OQ), t);
+    t = _mm512_mask_mov_ps(t, is_root, one);
+    _mm512_storeu_ps(out.morph + i, t);
+  }
+  return count;
 }
 
 #if defined(__GNUC__) && !defined(__clang__)

@@ -267,9 +267,11 @@ Status cutFromRoots(CutOutput& out, uint32_t* front, uint32_t* front_count, cons
 void writeMorph(CutOutput& out, const HierarchyView& v, const Prepared& p) {
   if (!out.parents && !out.morph) return;
   const float tau = out.threshold;
-  // Eight at a time with AVX2 where available; the rest (or all) here.
+  // Sixteen at a time with AVX-512, eight with AVX2, where available; the rest (or all) here.
   uint32_t begin = 0;
-  if (selectSimdActive() && detail::avx2Available()) begin = detail::writeMorphAvx2(out, v, p);
+  const SelectKernel kernel = selectKernel();
+  if (kernel == SelectKernel::Avx512) begin = detail::writeMorphAvx512(out, v, p);
+  else if (kernel == SelectKernel::Avx2) begin = detail::writeMorphAvx2(out, v, p);
   // Selected siblings are adjacent in the output (their range is processed in one go), so
   // the parent's projected error is usually the one just computed.
   uint32_t last_parent = kNoNode;
@@ -624,7 +626,7 @@ Status selectCutCoherent(CutOutput& out, CutState& state, const HierarchyView& v
   const uint32_t node_count = v.node_count;
   // An entry re-evaluated later misses the cache (the front is scattered over the hierarchy):
   // fetch its node kPrefetchDistance entries ahead. Kept entries never touch the hierarchy.
-  auto prefetchIfDue = [&](uint32_t i) {
+  auto prefetchIfDue = [&](uint32_t i) FAS_RT_PREFETCH_LAMBDA {
     if (i + kPrefetchDistance >= in_count || (slack_ok && in_slack[i + kPrefetchDistance] - motion > 0.f)) return;
     const uint32_t ahead = in_front[i + kPrefetchDistance] & kIndex;
     if (ahead < node_count) prefetchFrontNode(v, ahead);

@@ -78,14 +78,25 @@ constexpr uint32_t kListSlack = 16;
 // Level lists are sorted but sparse at depth: fetch a few entries ahead so the loads of
 // error and bounds overlap instead of waiting one by one.
 constexpr uint32_t kPrefetchDistance = 16;
-inline void prefetch(const void* address) {
+// The prefetch helpers are always inlined: GCC 12 takes a function whose only effects are
+// prefetches for one without side effects and deletes the calls to it that it did not
+// inline (prefetchFrontNode and prefetchDueEntries were gone from the built library).
+// Lambdas that only prefetch take FAS_RT_PREFETCH_LAMBDA after their parameters.
+#if defined(__GNUC__) || defined(__clang__)
+#define FAS_RT_PREFETCH inline __attribute__((always_inline))
+#define FAS_RT_PREFETCH_LAMBDA __attribute__((always_inline))
+#else
+#define FAS_RT_PREFETCH inline
+#define FAS_RT_PREFETCH_LAMBDA
+#endif
+FAS_RT_PREFETCH void prefetch(const void* address) {
 #if defined(__GNUC__) || defined(__clang__)
   __builtin_prefetch(address);
 #else
   (void)address;
 #endif
 }
-inline void prefetchNode(const HierarchyView& v, uint32_t n) {
+FAS_RT_PREFETCH void prefetchNode(const HierarchyView& v, uint32_t n) {
 #if defined(__GNUC__) || defined(__clang__)
   __builtin_prefetch(v.bounds + 4 * size_t(n));
   __builtin_prefetch(v.error + n);
@@ -94,7 +105,7 @@ inline void prefetchNode(const HierarchyView& v, uint32_t n) {
 #endif
 }
 // The node's parent link and child count, which its decision margin reads beside its record.
-inline void prefetchLinks(const HierarchyView& v, uint32_t n) {
+FAS_RT_PREFETCH void prefetchLinks(const HierarchyView& v, uint32_t n) {
 #if defined(__GNUC__) || defined(__clang__)
   __builtin_prefetch(v.parent + n);
   __builtin_prefetch(v.child_count + n);
@@ -104,7 +115,7 @@ inline void prefetchLinks(const HierarchyView& v, uint32_t n) {
 }
 // A range of siblings is read in full: bounds (often two lines), error, child count and first
 // child. Takes the arrays, not the view, so that a caller's loop can keep them in registers.
-inline void prefetchRange(const float* bounds, const float* error, const uint32_t* child_count,
+FAS_RT_PREFETCH void prefetchRange(const float* bounds, const float* error, const uint32_t* child_count,
                           const uint32_t* first_child, uint32_t first) {
 #if defined(__GNUC__) || defined(__clang__)
   __builtin_prefetch(bounds + 4 * size_t(first));
@@ -309,7 +320,7 @@ void bucketPassAvx2(BucketPass& s, const HierarchyView& v, const Prepared& p, Ra
                     bool count_pass);
 
 // A front entry that is re-evaluated reads its record, child count and parent index.
-inline void prefetchFrontNode(const HierarchyView& v, uint32_t n) {
+FAS_RT_PREFETCH void prefetchFrontNode(const HierarchyView& v, uint32_t n) {
   prefetchNode(v, n);
   prefetch(v.child_count + n);
   prefetch(v.parent + n);
@@ -335,7 +346,7 @@ struct KeptCopy {
 constexpr uint32_t kDueAhead = 64;
 #if defined(__GNUC__) || defined(__clang__)  // as the SIMD kernels that call it
 // prefetchFrontNode for the entries first + j of the set bits j of `due`.
-inline void prefetchDueEntries(const KeptCopy& c, uint32_t first, uint32_t due) {
+FAS_RT_PREFETCH void prefetchDueEntries(const KeptCopy& c, uint32_t first, uint32_t due) {
   for (; due; due &= due - 1) {
     const uint32_t n = c.in_front[first + uint32_t(__builtin_ctz(due))] & kIndex;
     if (n < c.view->node_count) prefetchFrontNode(*c.view, n);
@@ -349,7 +360,50 @@ uint32_t copyKeptAvx2(const KeptCopy& c, uint32_t i, uint32_t end, uint32_t& fro
 
 // writeMorph() of select.cpp (parents and/or morph factors) for the first out.count rounded
 // down to a multiple of 8 entries, bit-identical; returns how many it wrote.
+// Both fetch the records, errors and parent indices of the `lanes` (8 or 16) entries
+// at[kMorphAhead..], and the records and errors of the parents of those at[kMorphAhead / 2..]
+// (their indices have arrived). A chunk of consecutive nodes takes its record lines; any
+// other, in a hierarchy of kMorphPerLaneNodes nodes or more, a line per lane (`per_lane`).
+// Timed on the AVX-512 pass: on the 10M grid (20M nodes, 720 MB of arrays) the 1M cut's
+// entries are spread out, and lane by lane its coherent frame took 8.1-8.8 ms against
+// 10.5-11.5; on Igea (2.1M nodes) it gained nothing at 1M and cost 15-27% on the 100k and
+// 300k cuts, whose records the cache mostly holds from frame to frame.
+constexpr uint32_t kMorphAhead = 128;
+constexpr uint32_t kMorphPerLaneNodes = 1u << 23;
+FAS_RT_PREFETCH void prefetchMorphEntries(const HierarchyView& v, const uint32_t* at, uint32_t lanes, bool per_lane) {
+  const uint32_t* const ahead = at + kMorphAhead;
+  const uint32_t a = ahead[0], last = lanes - 1;
+  if (!per_lane || ahead[last] - a == last) {
+    for (uint32_t line = 0; line < lanes / 4; ++line) prefetch(v.bounds + 4 * size_t(a) + 16 * line);
+    prefetch(v.error + a);
+    prefetch(v.parent + a);
+  } else {
+    for (uint32_t l = 0; l < lanes; ++l) {
+      const uint32_t n = ahead[l];
+      prefetch(v.bounds + 4 * size_t(n));
+      prefetch(v.error + n);
+      prefetch(v.parent + n);
+    }
+  }
+  // A root (no parent) fetches node 0's lines instead.
+  const uint32_t* const half = at + kMorphAhead / 2;
+  auto parentOf = [&](uint32_t l) {
+    const uint32_t q = v.parent[half[l]];
+    return q == kNoNode ? 0u : q;
+  };
+  const uint32_t first_parent = parentOf(0);
+  prefetch(v.bounds + 4 * size_t(first_parent));
+  prefetch(v.error + first_parent);
+  if (per_lane && parentOf(last) - first_parent > 3)
+    for (uint32_t l = 1; l < lanes; ++l) {
+      const uint32_t q = parentOf(l);
+      prefetch(v.bounds + 4 * size_t(q));
+      prefetch(v.error + q);
+    }
+}
 uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p);
+// The same sixteen entries at a time (a multiple of 16).
+uint32_t writeMorphAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p);
 
 }  // namespace detail
 }  // namespace rt

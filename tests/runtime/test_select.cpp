@@ -621,16 +621,24 @@ TEST_CASE("selectCutCoherent: the SIMD copy of kept entries gives the scalar loo
     if (fas::rt::selectKernel() == k) kernels.push_back(k);
   }
   if (kernels.size() == 1) WARN("no SIMD kernel on this CPU or build: only the scalar loop runs");
-  const auto h = makeGridHierarchy(96, 80, 16, 4.f);
+  // The grid's fronts hold long runs of consecutive siblings; the kd tree's (fan-outs 2 to
+  // 12 over random disks) change parent every few entries.
+  Rng disk_rng{5};
+  const RandomDisks disks = randomDisks(disk_rng, 6000, 100.f);
+  const bool kd = GENERATE(false, true);
+  const auto h = kd ? fas::test::makeKdHierarchy(disks.positions.data(), disks.radii.data(), 6000, 5, 12)
+                    : makeGridHierarchy(96, 80, 16, 4.f);
+  INFO((kd ? "kd hierarchy" : "grid hierarchy"));
   const HierarchyView v = h.view();
   const float lo[3] = {0.f, 10.f, -20.f}, hi[3] = {60.f, 50.f, 20.f};
   const auto box = fas::test::boxPlanes(lo, hi);
-  // Everything a frame leaves: status, output, visits, and the state's front and slacks.
+  // Everything a frame leaves: status, output (with parents and morph factors where asked
+  // for), visits, and the state's front and slacks.
   struct Frame {
     Status status;
     uint32_t count, visited;
-    std::vector<uint32_t> nodes, front;
-    std::vector<float> slack;
+    std::vector<uint32_t> nodes, parents, front;
+    std::vector<float> morph, slack;
     bool guard_intact;
   };
   auto trace = [&](SelectKernel kernel) {
@@ -645,9 +653,13 @@ TEST_CASE("selectCutCoherent: the SIMD copy of kept entries gives the scalar loo
       // jump; culling for a stretch (culled entries among the kept ones).
       if (frame % 60 == 59) x = rng.uniform(0, 100), y = rng.uniform(0, 80), z = rng.uniform(5, 80);
       x += rng.uniform(-0.05f, 0.05f), y += rng.uniform(-0.05f, 0.05f), z *= rng.uniform(0.995f, 1.003f);
-      ViewParams p = params(x, y, z);
+      // Far away for a stretch: the grid's 30 roots fill whole vectors of the output.
+      ViewParams p = params(x, y, frame >= 200 && frame < 212 ? z * 200.f : z);
       if (frame >= 80 && frame < 160) p.frustum_planes = box.data();
-      CutOutput o = b.output(frame % 3 == 0);
+      // Parents and morph factors, each alone, both or neither (writeMorph's SIMD passes).
+      CutOutput o = b.output(frame % 4 != 0);
+      if (frame % 4 == 2) o.parents = nullptr;
+      if (frame % 4 == 3) o.morph = nullptr;
       const uint32_t guard = 0xdeadbeefu;
       const bool corrupt = frame % 17 == 16 && b.state.count > 1, short_output = frame % 13 == 12;
       if (corrupt)  // an index past the node array inside a run of kept entries
@@ -660,6 +672,8 @@ TEST_CASE("selectCutCoherent: the SIMD copy of kept entries gives the scalar loo
       f.status = fas::rt::selectCutCoherent(o, b.state, v, p, b.scratch.data(), b.scratch.size());
       f.count = o.count, f.visited = o.visited;
       f.nodes.assign(b.nodes.begin(), b.nodes.begin() + o.count);
+      if (o.parents) f.parents.assign(b.parents.begin(), b.parents.begin() + o.count);
+      if (o.morph) f.morph.assign(b.morph.begin(), b.morph.begin() + o.count);
       f.front.assign(b.state.front, b.state.front + b.state.count);
       if (b.state.slack_valid) f.slack.assign(b.state.slack, b.state.slack + b.state.count);  // else not computed yet
       f.guard_intact = !short_output || std::all_of(b.nodes.begin() + o.capacity, b.nodes.end(),
@@ -679,7 +693,7 @@ TEST_CASE("selectCutCoherent: the SIMD copy of kept entries gives the scalar loo
   // The trace takes every branch of the copy: corrupted entries, short outputs, long kept runs.
   CHECK(bad_params >= 5);
   CHECK(too_small >= 5);
-  CHECK(mostly_kept >= 100);
+  CHECK(mostly_kept >= (kd ? 50 : 100));
   for (size_t k = 1; k < kernels.size(); ++k) {
     const std::vector<Frame> frames = trace(kernels[k]);
     for (size_t i = 0; i < frames.size(); ++i) {
@@ -688,6 +702,10 @@ TEST_CASE("selectCutCoherent: the SIMD copy of kept entries gives the scalar loo
       REQUIRE(frames[i].count == reference[i].count);
       REQUIRE(frames[i].visited == reference[i].visited);
       REQUIRE(frames[i].nodes == reference[i].nodes);
+      REQUIRE(frames[i].parents == reference[i].parents);
+      REQUIRE(frames[i].morph.size() == reference[i].morph.size());
+      REQUIRE((frames[i].morph.empty() ||
+               std::memcmp(frames[i].morph.data(), reference[i].morph.data(), 4 * frames[i].morph.size()) == 0));
       REQUIRE(frames[i].front == reference[i].front);
       REQUIRE(frames[i].slack.size() == reference[i].slack.size());
       REQUIRE((frames[i].slack.empty() ||
