@@ -693,7 +693,7 @@ TEST_CASE("selectCutCoherent: the SIMD copy of kept entries gives the scalar loo
   // The trace takes every branch of the copy: corrupted entries, short outputs, long kept runs.
   CHECK(bad_params >= 5);
   CHECK(too_small >= 5);
-  CHECK(mostly_kept >= (kd ? 50 : 100));
+  CHECK(mostly_kept >= 100);
   for (size_t k = 1; k < kernels.size(); ++k) {
     const std::vector<Frame> frames = trace(kernels[k]);
     for (size_t i = 0; i < frames.size(); ++i) {
