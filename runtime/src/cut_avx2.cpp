@@ -110,6 +110,18 @@ FAS_RT_TARGET inline __m256 projected8(const float* bounds, const uint32_t* idx,
   return _mm256_div_ps(_mm256_mul_ps(e, _mm256_set1_ps(p.scale)), d);
 }
 
+// The morph factors of eight nodes from their own and their parents' proj, as writeMorph():
+// t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when pp <= pn and for
+// roots (the lanes set in `root`).
+FAS_RT_TARGET inline __m256 morphFactor8(__m256 pp, __m256 pn, __m256 tau, __m256i root) {
+  const __m256 one = _mm256_set1_ps(1.f);
+  __m256 t = _mm256_div_ps(_mm256_sub_ps(pp, tau), _mm256_sub_ps(pp, pn));
+  t = _mm256_and_ps(t, _mm256_cmp_ps(t, _mm256_setzero_ps(), _CMP_GE_OQ));
+  t = _mm256_blendv_ps(t, one, _mm256_cmp_ps(t, one, _CMP_GT_OQ));
+  t = _mm256_blendv_ps(one, t, _mm256_cmp_ps(pp, pn, _CMP_GT_OQ));
+  return _mm256_blendv_ps(t, one, _mm256_castsi256_ps(root));
+}
+
 }  // namespace
 
 bool avx2Available() {
@@ -460,14 +472,7 @@ FAS_RT_INLINE __m256 writeMorph8(const Constants256& k, const HierarchyView& v, 
   const __m256 dist = _mm256_max_ps(k.min_distance, _mm256_sub_ps(_mm256_sqrt_ps(n.d2), n.r));
   const __m256 pn = _mm256_permutevar8x32_ps(_mm256_div_ps(_mm256_mul_ps(n.el, k.scale), dist), to_nodes);
   if (!n.selected) return pn;
-  // As writeMorph(): t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
-  // pp <= pn and for roots.
-  const __m256 one_f = _mm256_set1_ps(1.f);
-  __m256 t = _mm256_div_ps(_mm256_sub_ps(pp, _mm256_set1_ps(tau)), _mm256_sub_ps(pp, pn));
-  t = _mm256_and_ps(t, _mm256_cmp_ps(t, k.zero, _CMP_GE_OQ));
-  t = _mm256_blendv_ps(t, one_f, _mm256_cmp_ps(t, one_f, _CMP_GT_OQ));
-  t = _mm256_blendv_ps(one_f, t, _mm256_cmp_ps(pp, pn, _CMP_GT_OQ));
-  t = _mm256_blendv_ps(t, one_f, _mm256_castsi256_ps(_mm256_cmpeq_epi32(parent, k.ones)));
+  const __m256 t = morphFactor8(pp, pn, _mm256_set1_ps(tau), _mm256_cmpeq_epi32(parent, k.ones));
   const __m256 chosen = _mm256_permutevar8x32_ps(t, perm);
   if (room) {
     _mm256_storeu_ps(out.morph + count, chosen);
@@ -607,7 +612,7 @@ Status cutFromRootsAvx2(CutOutput& out, const HierarchyView& v, const Prepared& 
 // changes of parent (kTables.rank).
 FAS_RT_TARGET uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, const Prepared& p) {
   const uint32_t count = out.count - out.count % 8;
-  const __m256 tau = _mm256_set1_ps(out.threshold), one = _mm256_set1_ps(1.f), zero = _mm256_setzero_ps();
+  const __m256 tau = _mm256_set1_ps(out.threshold), one = _mm256_set1_ps(1.f);
   const __m256i no_node = _mm256_set1_epi32(-1), lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m256i rotate_up = _mm256_setr_epi32(7, 0, 1, 2, 3, 4, 5, 6);
   uint32_t last_parent = kNoNode;  // the previous chunk's last lane's parent and its projection
@@ -661,14 +666,7 @@ FAS_RT_TARGET uint32_t writeMorphAvx2(CutOutput& out, const HierarchyView& v, co
       last_parent = uint32_t(_mm256_extract_epi32(parent, 7));
       last_pp = _mm256_permutevar8x32_ps(pp, _mm256_set1_epi32(7));
     }
-    // As writeMorph: t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
-    // pp <= pn and for roots.
-    __m256 t = _mm256_div_ps(_mm256_sub_ps(pp, tau), _mm256_sub_ps(pp, pn));
-    t = _mm256_and_ps(t, _mm256_cmp_ps(t, zero, _CMP_GE_OQ));
-    t = _mm256_blendv_ps(t, one, _mm256_cmp_ps(t, one, _CMP_GT_OQ));
-    t = _mm256_blendv_ps(one, t, _mm256_cmp_ps(pp, pn, _CMP_GT_OQ));
-    t = _mm256_blendv_ps(t, one, _mm256_castsi256_ps(is_root));
-    _mm256_storeu_ps(out.morph + i, t);
+    _mm256_storeu_ps(out.morph + i, morphFactor8(pp, pn, tau, is_root));
   }
   return count;
 }

@@ -107,16 +107,23 @@ struct Nodes16 {
 // records are b0-b3 (records 0-3, 4-7, 8-11, 12-15): transposed, needsRefine() and
 // frustumTest() as masks. `inside`: the lanes of a range inside the frustum, which skip the
 // planes.
+// Sixteen (x, y, z, r) records in four bounds vectors (records 0-3, 4-7, 8-11, 12-15) -> x, y,
+// z and r of all sixteen, lane i from record i.
+FAS_RT_INLINE void transpose16(const Constants512& k, __m512 b0, __m512 b1, __m512 b2, __m512 b3, __m512& x,
+                               __m512& y, __m512& z, __m512& r) {
+  const __m512 xy01 = _mm512_permutex2var_ps(b0, k.pick_xy, b1), zr01 = _mm512_permutex2var_ps(b0, k.pick_zr, b1);
+  const __m512 xy23 = _mm512_permutex2var_ps(b2, k.pick_xy, b3), zr23 = _mm512_permutex2var_ps(b2, k.pick_zr, b3);
+  x = _mm512_permutex2var_ps(xy01, k.low_halves, xy23);
+  y = _mm512_permutex2var_ps(xy01, k.high_halves, xy23);
+  z = _mm512_permutex2var_ps(zr01, k.low_halves, zr23);
+  r = _mm512_permutex2var_ps(zr01, k.high_halves, zr23);
+}
+
 template <bool kCull>
 FAS_RT_INLINE void testNodes16(const Constants512& k, Nodes16& n, __m512 b0, __m512 b1, __m512 b2, __m512 b3,
                                __mmask16 valid, __mmask16 inside) {
-  const __m512 xy01 = _mm512_permutex2var_ps(b0, k.pick_xy, b1), zr01 = _mm512_permutex2var_ps(b0, k.pick_zr, b1);
-  const __m512 xy23 = _mm512_permutex2var_ps(b2, k.pick_xy, b3), zr23 = _mm512_permutex2var_ps(b2, k.pick_zr, b3);
-  const __m512 x = _mm512_permutex2var_ps(xy01, k.low_halves, xy23);
-  const __m512 y = _mm512_permutex2var_ps(xy01, k.high_halves, xy23);
-  const __m512 z = _mm512_permutex2var_ps(zr01, k.low_halves, zr23);
-  n.x = x, n.y = y, n.z = z;
-  n.r = _mm512_permutex2var_ps(zr01, k.high_halves, zr23);
+  transpose16(k, b0, b1, b2, b3, n.x, n.y, n.z, n.r);
+  const __m512 x = n.x, y = n.y, z = n.z;
 
   // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2) & (cc != 0).
   const __m512 q = _mm512_mul_ps(n.e, k.s_over_tau);
@@ -307,6 +314,18 @@ FAS_RT_INLINE __m512 parentValues16(const HierarchyView& v, uint32_t base, uint3
   return pp;
 }
 
+// The morph factors of sixteen nodes from their own and their parents' proj, as writeMorph():
+// t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when pp <= pn and for
+// roots (the lanes of `root`).
+FAS_RT_INLINE __m512 morphFactor16(const Constants512& k, __m512 pp, __m512 pn, __m512 tau, __mmask16 root) {
+  const __m512 one = _mm512_set1_ps(1.f);
+  __m512 t = _mm512_div_ps(_mm512_sub_ps(pp, tau), _mm512_sub_ps(pp, pn));
+  t = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(t, k.zero, _CMP_GE_OQ), t);
+  t = _mm512_mask_mov_ps(t, _mm512_cmp_ps_mask(t, one, _CMP_GT_OQ), one);
+  t = _mm512_mask_mov_ps(one, _mm512_cmp_ps_mask(pp, pn, _CMP_GT_OQ), t);
+  return _mm512_mask_mov_ps(t, root, one);
+}
+
 // Parents and morph factors of a chunk's selected nodes (kMorph, MorphLists in
 // select_internal.h), stored at out.parents / out.morph + count like the nodes; each lane's
 // parent's proj from parentValues16. Returns the chunk's own proj (projected()'s operations),
@@ -330,14 +349,7 @@ FAS_RT_INLINE __m512 writeMorph16(const Constants512& k, const HierarchyView& v,
   const __m512 dist = _mm512_max_ps(k.min_distance, _mm512_sub_ps(_mm512_sqrt_ps(n.d2), n.r));
   const __m512 pn = _mm512_div_ps(_mm512_mul_ps(n.e, k.scale), dist);
   if (!selected) return pn;
-  // As writeMorph(): t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
-  // pp <= pn and for roots.
-  const __m512 one = _mm512_set1_ps(1.f), t_tau = _mm512_set1_ps(tau);
-  __m512 t = _mm512_div_ps(_mm512_sub_ps(pp, t_tau), _mm512_sub_ps(pp, pn));
-  t = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(t, k.zero, _CMP_GE_OQ), t);
-  t = _mm512_mask_mov_ps(t, _mm512_cmp_ps_mask(t, one, _CMP_GT_OQ), one);
-  t = _mm512_mask_mov_ps(one, _mm512_cmp_ps_mask(pp, pn, _CMP_GT_OQ), t);
-  t = _mm512_mask_mov_ps(t, _mm512_cmpeq_epi32_mask(parent, _mm512_set1_epi32(-1)), one);
+  const __m512 t = morphFactor16(k, pp, pn, _mm512_set1_ps(tau), _mm512_cmpeq_epi32_mask(parent, _mm512_set1_epi32(-1)));
   const __m512 chosen = _mm512_maskz_compress_ps(selected, t);
   if (room) _mm512_storeu_ps(out.morph + count, chosen);
   else _mm512_mask_storeu_ps(out.morph + count, tail, chosen);
@@ -622,12 +634,9 @@ FAS_RT_INLINE __m512 records4(const float* bounds, const uint32_t* idx) {
 
 // projected() (select_internal.h) of sixteen nodes whose bounds records are b0-b3 and errors e.
 FAS_RT_INLINE __m512 projected16(const Constants512& k, __m512 b0, __m512 b1, __m512 b2, __m512 b3, __m512 e) {
-  const __m512 xy01 = _mm512_permutex2var_ps(b0, k.pick_xy, b1), zr01 = _mm512_permutex2var_ps(b0, k.pick_zr, b1);
-  const __m512 xy23 = _mm512_permutex2var_ps(b2, k.pick_xy, b3), zr23 = _mm512_permutex2var_ps(b2, k.pick_zr, b3);
-  const __m512 dx = _mm512_sub_ps(_mm512_permutex2var_ps(xy01, k.low_halves, xy23), k.ex);
-  const __m512 dy = _mm512_sub_ps(_mm512_permutex2var_ps(xy01, k.high_halves, xy23), k.ey);
-  const __m512 dz = _mm512_sub_ps(_mm512_permutex2var_ps(zr01, k.low_halves, zr23), k.ez);
-  const __m512 r = _mm512_permutex2var_ps(zr01, k.high_halves, zr23);
+  __m512 x, y, z, r;
+  transpose16(k, b0, b1, b2, b3, x, y, z, r);
+  const __m512 dx = _mm512_sub_ps(x, k.ex), dy = _mm512_sub_ps(y, k.ey), dz = _mm512_sub_ps(z, k.ez);
   const __m512 d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
   // max written so that NaN passes, as std::max(x, kMinDistance) does.
   const __m512 dist = _mm512_max_ps(k.min_distance, _mm512_sub_ps(_mm512_sqrt_ps(d2), r));
@@ -728,14 +737,7 @@ FAS_RT_TARGET uint32_t writeMorphAvx512(CutOutput& out, const HierarchyView& v, 
       last_parent = uint32_t(_mm_extract_epi32(_mm512_extracti32x4_epi32(parent, 3), 3));
       last_pp = _mm512_permutexvar_ps(_mm512_set1_epi32(15), pp);
     }
-    // As writeMorph(): t = (pp - tau) / (pp - pn), NaN or negative -> 0, above 1 -> 1; 1 when
-    // pp <= pn and for roots.
-    __m512 t = _mm512_div_ps(_mm512_sub_ps(pp, tau), _mm512_sub_ps(pp, pn));
-    t = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(t, k.zero, _CMP_GE_OQ), t);
-    t = _mm512_mask_mov_ps(t, _mm512_cmp_ps_mask(t, one, _CMP_GT_OQ), one);
-    t = _mm512_mask_mov_ps(one, _mm512_cmp_ps_mask(pp, pn, _CMP_GT_OQ), t);
-    t = _mm512_mask_mov_ps(t, is_root, one);
-    _mm512_storeu_ps(out.morph + i, t);
+    _mm512_storeu_ps(out.morph + i, morphFactor16(k, pp, pn, tau, is_root));
   }
   return count;
 }
