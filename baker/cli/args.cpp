@@ -51,6 +51,10 @@ const char* bakeUsage() {
          "                     estimated as for a scan\n"
          "  --viewpoint X,Y,Z  sensor position of a single-view scan (e.g. 0,0,0 for a depth frame):\n"
          "                     estimated normals face it instead of being propagated\n"
+         "  --normal-neighbors K\n"
+         "                     points whose plane gives an estimated normal, 3..256; default 16,\n"
+         "                     48 when a quarter of the 16-point neighborhoods are exactly flat\n"
+         "                     (quantized depth: a depth camera's points lie on flat depth steps)\n"
          "  --report FILE      write a JSON report (inputs, estimates, levels, timings, memory)\n"
          "  -q, --quiet        print nothing but errors\n"
          "  --info INPUT       print what is read and estimated from INPUT, without baking\n"
@@ -152,7 +156,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
                              name == "--guard-release-below" || name == "--forced-merge-limit" ||
                              name == "--forced-merge-above" ||
                              name == "--seed" || name == "--threads" || name == "--texture" || name == "--report" ||
-                             name == "--viewpoint" || name == "--plane-fit";
+                             name == "--viewpoint" || name == "--plane-fit" || name == "--normal-neighbors";
     const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
                          name == "--info" || name == "--points" || name == "-h" || name == "--help" || name == "--version";
     if (!takes_value && !is_flag) return fail("unknown option " + quoted(name));
@@ -251,6 +255,12 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       if (k != 3) return fail("--viewpoint: expected three numbers X,Y,Z, got " + quoted(value));
       a.config.surfelize.has_viewpoint = true;
       for (int c = 0; c < 3; ++c) a.config.surfelize.viewpoint[c] = float(xyz[c]);
+    } else if (name == "--normal-neighbors") {
+      uint64_t v = 0;
+      if (!parseUnsigned(value, 1000, v) || v < 3 || v > 256)
+        return fail("--normal-neighbors: expected an integer from 3 to 256, got " + quoted(value));
+      a.config.surfelize.normal_neighbors = uint32_t(v);
+      a.config.surfelize.widen_flat_normals = false;  // an explicit choice is kept
     } else if (name == "--points") {
       a.config.surfelize.ignore_triangles = true;
     } else if (name == "--report") {

@@ -48,6 +48,7 @@ void printUsage(FILE* f) {
                "  --texture PATH   texture for an OBJ without .mtl (as fas-bake)\n"
                "  --points         treat a mesh as its vertices only (as fas-bake --points)\n"
                "  --viewpoint X,Y,Z  sensor position of a single-view scan (as fas-bake --viewpoint)\n"
+               "  --normal-neighbors K  neighbors of an estimated normal (as fas-bake --normal-neighbors)\n"
                "  --threads N      worker threads (default: all cores); results do not depend on it\n"
                "  --help           this text\n");
 }
@@ -281,6 +282,8 @@ int main(int argc, char** argv) {
   bool points = false;
   bool has_viewpoint = false;
   float viewpoint[3] = {0.f, 0.f, 0.f};
+  uint32_t normal_neighbors = fas::SurfelizeOptions{}.normal_neighbors;
+  bool normal_neighbors_given = false;
   fas::EvaluateOptions options;
   uint32_t size = 256;
   for (int i = 1; i < argc; ++i) {
@@ -303,6 +306,12 @@ int main(int argc, char** argv) {
       texture = value("--texture");
     } else if (a == "--points") {
       points = true;
+    } else if (a == "--normal-neighbors") {
+      if (!parseUint(value("--normal-neighbors"), normal_neighbors, 3, 256)) {
+        std::fprintf(stderr, "fas-eval: --normal-neighbors must be an integer from 3 to 256\n");
+        return kExitUsage;
+      }
+      normal_neighbors_given = true;
     } else if (a == "--viewpoint") {
       const char* v = value("--viewpoint");
       char tail = 0;
@@ -363,6 +372,8 @@ int main(int argc, char** argv) {
   fas::SurfelizeOptions surfelize_options;
   surfelize_options.ignore_triangles = points;
   surfelize_options.has_viewpoint = has_viewpoint;
+  surfelize_options.normal_neighbors = normal_neighbors;
+  surfelize_options.widen_flat_normals = !normal_neighbors_given;
   for (int c = 0; c < 3; ++c) surfelize_options.viewpoint[c] = viewpoint[c];
   surfelize_options.threads = options.threads;
   fas::surfelize(original, surfelize_report, model, surfelize_options);

@@ -33,6 +33,8 @@ Json surfelJson(const SurfelizeReport& s) {
   j["normals_estimated"] = s.normals_estimated;
   j["normals_reestimated"] = s.normals_reestimated;
   j["normals_degenerate"] = s.normals_degenerate;
+  j["normals_exactly_planar"] = s.normals_exactly_planar;
+  j["normal_neighbors"] = s.normal_neighbors;
   j["orientation_components"] = s.orientation_components;
   j["radii_estimated"] = s.radii_estimated;
   j["radii_reestimated"] = s.radii_reestimated;
@@ -109,6 +111,7 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   o["forced_merge_above"] = c.simplify.forced_merge_above;
   o["plane_fit"] = c.simplify.plane_of_disks ? "disks" : "centers";
   o["points"] = c.surfelize.ignore_triangles;
+  o["normal_neighbors"] = c.surfelize.widen_flat_normals ? Json("auto") : Json(c.surfelize.normal_neighbors);
   if (c.surfelize.has_viewpoint)
     o["viewpoint"] = std::vector<double>{c.surfelize.viewpoint[0], c.surfelize.viewpoint[1], c.surfelize.viewpoint[2]};
   else

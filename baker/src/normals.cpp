@@ -21,9 +21,10 @@
 namespace fas {
 namespace {
 
-// Eigenvector of the smallest eigenvalue of the symmetric 3x3 `a` (cyclic Jacobi rotations).
-// Returns false when `a` is zero (no direction at all).
-bool smallestEigenvector(double out[3], double a[3][3]) {
+// Eigenvector of the smallest eigenvalue of the symmetric 3x3 `a` (cyclic Jacobi rotations),
+// and that eigenvalue over the trace in `out_ratio`. Returns false when `a` is zero (no
+// direction at all).
+bool smallestEigenvector(double out[3], double& out_ratio, double a[3][3]) {
   double v[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
   const double scale = std::fabs(a[0][0]) + std::fabs(a[1][1]) + std::fabs(a[2][2]);
   if (!(scale > 0.0)) return false;
@@ -59,6 +60,7 @@ bool smallestEigenvector(double out[3], double a[3][3]) {
     if (a[i][i] < a[m][m]) m = i;
   const double len = std::sqrt(v[0][m] * v[0][m] + v[1][m] * v[1][m] + v[2][m] * v[2][m]);
   for (int r = 0; r < 3; ++r) out[r] = v[r][m] / len;
+  out_ratio = a[m][m] / (a[0][0] + a[1][1] + a[2][2]);
   return true;
 }
 
@@ -82,9 +84,9 @@ void flip(float* n) {
 
 uint64_t estimateNormals(float* normals, const float* positions, size_t count,
                          const uint32_t* neighbors, uint32_t row, uint32_t k,
-                         const uint8_t* estimate) {
+                         const uint8_t* estimate, uint64_t* exactly_planar) {
   assert(k <= row);
-  uint64_t degenerate = 0;
+  uint64_t degenerate = 0, planar = 0;
   for (size_t i = 0; i < count; ++i) {
     if (estimate && !estimate[i]) continue;
     const uint32_t* nbr = neighbors + i * row;
@@ -107,9 +109,9 @@ uint64_t estimateNormals(float* normals, const float* positions, size_t count,
         cov[r][c] = cov[r][c] / m - mean[r] * mean[c];
         cov[c][r] = cov[r][c];
       }
-    double n[3];
+    double n[3], ratio = 0.0;
     float* out = normals + 3 * i;
-    if (k < 2 || !smallestEigenvector(n, cov)) {
+    if (k < 2 || !smallestEigenvector(n, ratio, cov)) {
       out[0] = 0.f;
       out[1] = 0.f;
       out[2] = 1.f;
@@ -117,7 +119,9 @@ uint64_t estimateNormals(float* normals, const float* positions, size_t count,
       continue;
     }
     for (int r = 0; r < 3; ++r) out[r] = float(n[r]);
+    if (ratio <= kExactlyPlanar) ++planar;
   }
+  if (exactly_planar) *exactly_planar = planar;
   return degenerate;
 }
 

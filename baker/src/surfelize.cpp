@@ -235,12 +235,10 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
     std::vector<uint32_t> neighbors;
     std::vector<float> dist2;
     uint32_t row = 0;
-    {
-      KdTree tree;
-      tree.build(out.positions.data(), n);
-      if (context) context->report("surfelize", 0.15f);
-      row = knnAll(neighbors, radii_to_estimate > 0 ? &dist2 : nullptr, tree, k, options.threads);
-    }
+    KdTree tree;  // kept for a second query (widen_flat_normals)
+    tree.build(out.positions.data(), n);
+    if (context) context->report("surfelize", 0.15f);
+    row = knnAll(neighbors, radii_to_estimate > 0 ? &dist2 : nullptr, tree, k, options.threads);
     if (context) context->report("surfelize", 0.5f);
     if (radii_to_estimate > 0) {
       report.radii_estimated = true;
@@ -262,9 +260,34 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
       report.normals_estimated = true;
       // PCA and orientation use the first normal_neighbors of each row (rows may be longer
       // when radius_neighbors is larger).
-      const uint32_t nk = std::min(options.normal_neighbors, row);
-      report.normals_degenerate = estimateNormals(out.normals.data(), out.positions.data(), n,
-                                                  neighbors.data(), row, nk, estimate_normal.data());
+      uint32_t nk = std::min(options.normal_neighbors, row);
+      report.normals_degenerate = estimateNormals(out.normals.data(), out.positions.data(), n, neighbors.data(),
+                                                  row, nk, estimate_normal.data(), &report.normals_exactly_planar);
+      // A quarter or more exactly flat: the points are flat sample for sample. Either they are
+      // (a synthetic plane) or their coordinates are quantized, and then those normals are the
+      // depth steps' (the office scan: 84% at k = 16, 47% at 48).
+      const bool mostly_flat =
+          report.normals_exactly_planar >= 100 && 4 * report.normals_exactly_planar >= normals_to_estimate;
+      const uint32_t wide = std::min<uint32_t>(3 * options.normal_neighbors, 256);
+      if (mostly_flat && options.widen_flat_normals && wide > nk && row < n - 1) {
+        const uint64_t flat = report.normals_exactly_planar;
+        const uint32_t narrow = nk;
+        row = knnAll(neighbors, nullptr, tree, std::max(wide, k), options.threads);
+        nk = std::min(wide, row);
+        report.normals_degenerate = estimateNormals(out.normals.data(), out.positions.data(), n, neighbors.data(),
+                                                    row, nk, estimate_normal.data(), &report.normals_exactly_planar);
+        report.notes.push_back(std::to_string(flat) + " of " + std::to_string(normals_to_estimate) +
+                               " estimated normals (k = " + std::to_string(narrow) +
+                               ") came from exactly flat neighborhoods, as quantized depth (a depth camera) gives: "
+                               "estimated again with k = " + std::to_string(nk));
+      } else if (mostly_flat) {
+        report.notes.push_back(std::to_string(report.normals_exactly_planar) + " of " +
+                               std::to_string(normals_to_estimate) + " estimated normals (k = " + std::to_string(nk) +
+                               ") come from exactly flat neighborhoods; if the points are quantized depth (a depth "
+                               "camera), those are the depth steps' normals, not the surface's: a larger "
+                               "--normal-neighbors spans several steps");
+      }
+      report.normal_neighbors = nk;
       if (context) context->report("surfelize", 0.65f);
       const bool all_free = normals_to_estimate == n;
       // The mask now marks the normals to keep: given ones seed the propagation.

@@ -257,6 +257,8 @@ TEST_CASE("surfelize point normals") {
     fas::surfelize(cloud, report, m, fas::SurfelizeOptions());
     REQUIRE(report.normals_estimated);
     REQUIRE(report.orientation_components == 1);
+    REQUIRE(report.normals_exactly_planar == 0);
+    REQUIRE(report.normal_neighbors == 16);
     compare(mean_deg, inward, cloud.normals, p);
     REQUIRE(inward == 0);
     REQUIRE(mean_deg < 2.0);
@@ -275,5 +277,109 @@ TEST_CASE("surfelize point normals") {
     fas::surfelize(other, report, m, many);
     REQUIRE(cloud.normals == other.normals);
     REQUIRE(cloud.radii == other.radii);
+  }
+}
+
+// A plane tilted by atan(0.3) = 16.7 degrees about y, sampled on a unit grid with its height
+// quantized to steps of 1.5 (as a depth camera quantizes depth): flat steps 5 columns wide.
+TEST_CASE("estimateNormals on quantized depth: exactly flat neighborhoods are counted") {
+  const int side = 60;
+  const float step = 1.5f, slope = 0.3f;
+  std::vector<float> p;
+  Rng rng(5);
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x < side; ++x) {
+      // A little lateral jitter keeps the nearest-neighbor lists free of ties.
+      const float px = float(x) + rng.uniform(-0.05f, 0.05f), py = float(y) + rng.uniform(-0.05f, 0.05f);
+      p.insert(p.end(), {px, py, step * std::round(slope * px / step)});
+    }
+  const size_t n = p.size() / 3;
+  const float true_normal[3] = {-slope / std::sqrt(1.f + slope * slope), 0.f, 1.f / std::sqrt(1.f + slope * slope)};
+  fas::KdTree tree;
+  tree.build(p.data(), n);
+  std::vector<uint32_t> nbr;
+  const uint32_t row = fas::knnAll(nbr, nullptr, tree, 64);
+  auto estimate = [&](uint32_t k, uint64_t& planar, double& mean_error_deg) {
+    std::vector<float> normals(p.size());
+    REQUIRE(fas::estimateNormals(normals.data(), p.data(), n, nbr.data(), row, k, nullptr, &planar) == 0);
+    double sum = 0.0;
+    size_t interior = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (p[3 * i] < 6.f || p[3 * i] > side - 7.f || p[3 * i + 1] < 6.f || p[3 * i + 1] > side - 7.f) continue;
+      const float* q = &normals[3 * i];
+      const float d = std::fabs(q[0] * true_normal[0] + q[1] * true_normal[1] + q[2] * true_normal[2]);
+      sum += std::acos(std::min(1.f, d)) * 180.0 / kPi;
+      ++interior;
+    }
+    mean_error_deg = sum / double(interior);
+  };
+  uint64_t planar16 = 0, planar64 = 0;
+  double error16 = 0.0, error64 = 0.0;
+  estimate(16, planar16, error16);
+  estimate(64, planar64, error64);
+  CAPTURE(planar16, planar64, error16, error64);
+  // The 16 nearest points mostly lie on one step: their normal is the step's (+-z, 16.7
+  // degrees off), and they are counted.
+  REQUIRE(planar16 > n / 4);
+  REQUIRE(error16 > 10.0);
+  // 64 points span two or more steps: the tilt comes back, and fewer are flat.
+  REQUIRE(planar64 < planar16 / 2);
+  REQUIRE(error64 < 0.5 * error16);
+
+  SECTION("surfelize estimates them again from 48 neighbors, unless told a k") {
+    fas::InputModel m;
+    m.positions = p;
+    auto notesWith = [](const fas::SurfelizeReport& r, const char* text) {
+      size_t count = 0;
+      for (const std::string& note : r.notes) count += note.find(text) != std::string::npos ? 1 : 0;
+      return count;
+    };
+    auto meanError = [&](const fas::SurfelCloud& c) {
+      double sum = 0.0;
+      for (size_t i = 0; i < n; ++i) {
+        const float* q = &c.normals[3 * i];
+        const float d = std::fabs(q[0] * true_normal[0] + q[1] * true_normal[1] + q[2] * true_normal[2]);
+        sum += std::acos(std::min(1.f, d)) * 180.0 / kPi;
+      }
+      return sum / double(n);
+    };
+    fas::SurfelCloud widened, kept;
+    fas::SurfelizeReport widened_report, kept_report;
+    fas::surfelize(widened, widened_report, m, fas::SurfelizeOptions());
+    REQUIRE(widened_report.normal_neighbors == 48);
+    REQUIRE(notesWith(widened_report, "estimated again with k = 48") == 1);
+    REQUIRE(widened_report.normals_exactly_planar < planar16 / 2);
+    fas::SurfelizeOptions explicit_k;
+    explicit_k.widen_flat_normals = false;
+    fas::surfelize(kept, kept_report, m, explicit_k);
+    REQUIRE(kept_report.normal_neighbors == 16);
+    REQUIRE(kept_report.normals_exactly_planar == planar16);
+    REQUIRE(notesWith(kept_report, "a larger --normal-neighbors") == 1);
+    CAPTURE(meanError(widened), meanError(kept));
+    REQUIRE(meanError(widened) < 0.5 * meanError(kept));
+    REQUIRE(widened.positions == kept.positions);
+    REQUIRE(widened.radii == kept.radii);  // radii come from the first 8 neighbors either way
+  }
+
+  SECTION("a measured surface is never flat to float precision; a synthetic plane always is") {
+    std::vector<float> noisy(p);
+    for (size_t i = 0; i < n; ++i) noisy[3 * i + 2] = slope * noisy[3 * i] + rng.uniform(-0.01f, 0.01f);
+    fas::KdTree t2;
+    t2.build(noisy.data(), n);
+    std::vector<uint32_t> nb2;
+    const uint32_t row2 = fas::knnAll(nb2, nullptr, t2, 16);
+    std::vector<float> normals(p.size());
+    uint64_t planar = 7;
+    fas::estimateNormals(normals.data(), noisy.data(), n, nb2.data(), row2, row2, nullptr, &planar);
+    REQUIRE(planar == 0);
+    const fas::SurfelCloud grid = fas::test::makePlaneGrid(20, 20, 0.1f, 0.075f);
+    fas::KdTree t3;
+    t3.build(grid.positions.data(), grid.size());
+    std::vector<uint32_t> nb3;
+    const uint32_t row3 = fas::knnAll(nb3, nullptr, t3, 16);
+    std::vector<float> grid_normals(grid.positions.size());
+    fas::estimateNormals(grid_normals.data(), grid.positions.data(), grid.size(), nb3.data(), row3, row3, nullptr,
+                         &planar);
+    REQUIRE(planar == grid.size());
   }
 }

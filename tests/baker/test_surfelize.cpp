@@ -360,6 +360,18 @@ TEST_CASE("surfelize real models") {
       if (p[0] * n[0] + p[1] * n[1] + p[2] * n[2] > 0.f) ++away_from_sensor;
     }
     REQUIRE(away_from_sensor == 0);
+    // Its depth steps leave most 16-point neighborhoods exactly flat (docs/surfelization.md
+    // "Quantized depth", 84%): the normals come from 48 neighbors, fewer of them flat.
+    REQUIRE(report.normal_neighbors == 48);
+    REQUIRE(report.normals_exactly_planar < cloud.size() / 2);
+    fas::SurfelizeOptions narrow = options;
+    narrow.widen_flat_normals = false;
+    fas::SurfelCloud narrow_cloud;
+    fas::SurfelizeReport narrow_report;
+    fas::surfelize(narrow_cloud, narrow_report, model, narrow);
+    REQUIRE(narrow_report.normal_neighbors == 16);
+    REQUIRE(narrow_report.normals_exactly_planar > cloud.size() * 8 / 10);
+    REQUIRE(narrow_cloud.radii == cloud.radii);
     // Without the viewpoint the propagation alone must still be consistent.
     fas::surfelize(cloud, report, model, fas::SurfelizeOptions());
     const double agree_mst = signAgreement(cloud, 8);

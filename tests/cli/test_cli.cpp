@@ -201,7 +201,8 @@ TEST_CASE("fas-bake usage") {
   }
   SECTION("a bad value is a usage error naming the flag, exit 1") {
     for (const auto& args : std::vector<std::vector<std::string>>{{"--levels", "0"}, {"--levels", "x"}, {"--alpha", "2"},
-                                                                  {"--ratios", "1,0.5,0.7"}, {"--order", "best"}, {"--seed", "-1"}}) {
+                                                                  {"--ratios", "1,0.5,0.7"}, {"--order", "best"}, {"--seed", "-1"},
+                                                                  {"--normal-neighbors", "2"}, {"--normal-neighbors", "257"}}) {
       std::vector<std::string> full = args;
       full.push_back("a.ply");
       full.push_back("b.glb");
@@ -359,6 +360,16 @@ TEST_CASE("fas-bake --points --viewpoint and --plane-fit on the Bunny") {
     const Result view = runBake({"--info", "--points", "--viewpoint", "0,0,1", bunny, "--json"}, dir);
     REQUIRE(view.code == 0);
     REQUIRE(nlohmann::json::parse(view.out)["surfelize"]["orientation_components"] == 0);
+  }
+  SECTION("--normal-neighbors sets the PCA neighborhood; a bake reports it") {
+    const Result wide = runBake({"--info", "--points", "--normal-neighbors", "48", bunny}, dir);
+    REQUIRE(wide.code == 0);
+    REQUIRE(wide.out.find("PCA, k = 48") != std::string::npos);
+    REQUIRE(runBake({"-q", "--points", "--levels", "2", "--normal-neighbors", "24", bunny, dir + "/k24.glb", "--report",
+                     dir + "/k24.json"}, dir).code == 0);
+    const auto j = nlohmann::json::parse(slurp(dir + "/k24.json"));
+    REQUIRE(j["options"]["normal_neighbors"] == 24);
+    REQUIRE(j["surfelize"]["normals_exactly_planar"] == 0);  // a mesh's vertices are never flat 25 at a time
   }
   SECTION("--plane-fit disks bakes another forest and reports it") {
     REQUIRE(runBake({"-q", "--levels", "2", bunny, dir + "/centers.glb"}, dir).code == 0);

@@ -25,9 +25,14 @@ namespace fas {
 // PCA normals for the points with estimate[i] != 0 (estimate null: all). `neighbors` holds
 // `row` indices per point (knnAll layout), of which the first k (<= row) are used. Unit normals; a point whose neighborhood spans no
 // plane direction (all coincident) gets (0, 0, 1) and is counted in the return value.
+// `exactly_planar` (optional) counts the neighborhoods that lie in one plane to float precision
+// (smallest covariance eigenvalue <= kExactlyPlanar times the trace). A measured surface is never
+// that flat over k + 1 points unless its coordinates are quantized: a depth camera's depth
+// steps make the nearest points one flat step, whose normal is the sensor's axis.
+inline constexpr double kExactlyPlanar = 1e-10;
 uint64_t estimateNormals(float* normals, const float* positions, size_t count,
                          const uint32_t* neighbors, uint32_t row, uint32_t k,
-                         const uint8_t* estimate);
+                         const uint8_t* estimate, uint64_t* exactly_planar = nullptr);
 
 // Flips the free normals (fixed[i] == 0; fixed null: all free) for a consistent orientation,
 // as described above, over the graph of the first k of `row` neighbors per point. `viewpoint` null: propagation. Returns the number of spanning trees

@@ -43,9 +43,16 @@
 namespace fas {
 
 struct SurfelizeOptions {
-  // [Limit: >= 3] [Units: points] Neighbors (excluding the point) for PCA normal estimation and
-  // the orientation graph. 16 is robust to noise on scans and resolves sampled curvature.
+  // [Limit: >= 3] [Units: points] Neighbors (excluding the point) for PCA normal estimation
+  // and the orientation graph. 16 is robust to noise on scans and resolves sampled curvature.
   uint32_t normal_neighbors = 16;
+  // [Limit: bool] When a quarter or more of the estimated normals come from neighborhoods that
+  // are exactly flat (quantized depth: a depth camera's nearest points lie on one depth step,
+  // whose normal is the sensor's axis), estimate them again from 3 x normal_neighbors (at most
+  // 256). docs/surfelization.md "Quantized depth": the office scan's 20% level covers 97.6%
+  // of its surface instead of 91.8%. A point set that is really flat point for point (a
+  // synthetic plane) gets the same normals, but wider bands where two planes meet.
+  bool widen_flat_normals = true;
   // [Limit: >= 1] [Units: points] k for spacing-based radii: r = radius_scale * distance to the
   // k-th nearest neighbor.
   uint32_t radius_neighbors = 8;
@@ -78,6 +85,9 @@ struct SurfelizeReport {
   std::string color_source = "none";  // "texture", "vertex", "vertex+texture", "material", "none"
   uint64_t normals_reestimated = 0;   // given normals that were zero/non-finite and re-estimated
   uint64_t normals_degenerate = 0;    // estimated normals whose neighborhood had no plane (fallback)
+  uint64_t normals_exactly_planar = 0;  // estimated normals whose k + 1 points lay in one plane
+                                        // to float precision (see widen_flat_normals), at the k used
+  uint32_t normal_neighbors = 0;        // the k of the estimated normals (0: none estimated)
   uint64_t radii_reestimated = 0;     // given radii that were <= 0 / non-finite and re-estimated
   uint64_t orientation_components = 0;  // connected components the orientation propagated over
   float bbox_min[3] = {0.f, 0.f, 0.f};
