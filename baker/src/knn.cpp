@@ -23,16 +23,20 @@ inline bool before(float d2a, uint32_t ia, float d2b, uint32_t ib) {
   return d2a < d2b || (d2a == d2b && ia < ib);
 }
 
-// A sorted array of the best k so far. k is small (8..32): insertion beats a heap.
+// A sorted array of the best k so far. k is small (8..64): insertion beats a heap (and a binary
+// search with one move, and a buffer cut by nth_element: both measured slower at k = 16 and 48).
+// `limit`: a squared distance known to hold k candidates, farther ones are not kept even while
+// fewer than k are.
 struct Best {
   Candidate* items;
   uint32_t k;
+  float limit = INFINITY;
   uint32_t size = 0;
 
-  float bound() const { return size < k ? INFINITY : items[size - 1].d2; }
+  float bound() const { return size < k ? limit : items[size - 1].d2; }
 
   void offer(float d2, uint32_t index) {
-    if (size == k && !before(d2, index, items[k - 1].d2, items[k - 1].index)) return;
+    if (size < k ? d2 > limit : !before(d2, index, items[k - 1].d2, items[k - 1].index)) return;
     uint32_t pos = size < k ? size++ : k - 1;
     while (pos > 0 && before(d2, index, items[pos - 1].d2, items[pos - 1].index)) {
       items[pos] = items[pos - 1];
@@ -99,7 +103,7 @@ uint32_t KdTree::buildNode(uint32_t begin, uint32_t end) {
 }
 
 uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float query[3], uint32_t k,
-                         uint32_t exclude) const {
+                         uint32_t exclude, float within2) const {
   if (k == 0 || nodes_.empty()) return 0;
   constexpr uint32_t kStackDepth = 64;
   // Candidates live in a small local buffer for the common k; larger k use a heap vector.
@@ -110,7 +114,7 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
     heap_items.resize(k);
     items = heap_items.data();
   }
-  Best best{items, k};
+  Best best{items, k, within2};
   // Incremental distance (Arya and Mount 1993): each pending subtree carries the per-axis offsets
   // from the query to its cell and their squared sum, a lower bound of the distance to any of
   // its points. Crossing a split plane replaces that axis's offset.
@@ -179,16 +183,33 @@ uint32_t knnAll(std::vector<uint32_t>& out_neighbors, std::vector<float>* out_di
   threads = std::max(1u, threads);
   // Each worker takes a contiguous slice of the tree's leaf order (spatially coherent queries)
   // and writes the rows of those points; rows are disjoint, so no synchronization is needed.
+  // Consecutive queries in leaf order are close: the previous point's k neighbors and the
+  // previous point itself, all within its k-th distance plus the step between the two, are k
+  // points other than this one within that radius of it (the triangle inequality). So that
+  // radius bounds the search from the start; it only prunes, the result is the same.
   auto work = [&](size_t begin, size_t end) {
-    float query[3];
+    float query[3], previous[3] = {0.f, 0.f, 0.f};
+    float previous_kth = INFINITY;  // distance, not squared
+    std::vector<float> own_dist2(out_dist2 ? 0 : row);
     for (size_t pos = begin; pos < end; ++pos) {
       const uint32_t i = tree.originalIndex(pos);
       tree.pointAt(query, pos);
-      const uint32_t found = tree.nearest(&out_neighbors[size_t(i) * row],
-                                          out_dist2 ? &(*out_dist2)[size_t(i) * row] : nullptr,
-                                          query, row, i);
+      float within2 = INFINITY;
+      if (previous_kth < INFINITY) {
+        const double dx = double(query[0]) - previous[0], dy = double(query[1]) - previous[1],
+                     dz = double(query[2]) - previous[2];
+        // Rounded up generously: a radius a little too large only prunes a little less.
+        const double radius = (double(previous_kth) + std::sqrt(dx * dx + dy * dy + dz * dz)) * (1.0 + 1e-5);
+        within2 = float(radius * radius * (1.0 + 1e-5));
+      }
+      uint32_t* nbr = &out_neighbors[size_t(i) * row];
+      float* d2 = out_dist2 ? &(*out_dist2)[size_t(i) * row] : own_dist2.data();
+      uint32_t found = tree.nearest(nbr, d2, query, row, i, within2);
+      if (found < row) found = tree.nearest(nbr, d2, query, row, i);  // not expected: the bound holds
       assert(found == row);
       (void)found;
+      previous_kth = std::sqrt(d2[row - 1]);
+      for (int c = 0; c < 3; ++c) previous[c] = query[c];
     }
   };
   if (threads == 1) {

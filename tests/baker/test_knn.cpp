@@ -38,19 +38,24 @@ TEST_CASE("knnAll") {
   std::vector<float> d2;
 
   SECTION("neighbors equal brute force, ties broken by index") {
-    for (bool quantized : {false, true}) {
-      const std::vector<float> p = randomPoints(1500, quantized ? 7 : 8, quantized);
-      fas::KdTree tree;
-      tree.build(p.data(), 1500);
-      const uint32_t k = fas::knnAll(nbr, &d2, tree, 12, 1);
-      REQUIRE(k == 12);
-      for (size_t i = 0; i < 1500; i += 7) {
-        const std::vector<uint32_t> expected = bruteForce(p, i, 12);
-        const std::vector<uint32_t> got(nbr.begin() + i * 12, nbr.begin() + (i + 1) * 12);
-        REQUIRE(got == expected);
-        for (uint32_t j = 1; j < 12; ++j) REQUIRE(d2[i * 12 + j - 1] <= d2[i * 12 + j]);
+    // Every point: each query's search starts from a bound taken from the one before it.
+    for (bool quantized : {false, true})
+      for (uint32_t want : {12u, 48u}) {
+        const std::vector<float> p = randomPoints(1500, quantized ? 7 : 8, quantized);
+        fas::KdTree tree;
+        tree.build(p.data(), 1500);
+        const uint32_t k = fas::knnAll(nbr, &d2, tree, want, 1);
+        REQUIRE(k == want);
+        for (size_t i = 0; i < 1500; ++i) {
+          const std::vector<uint32_t> expected = bruteForce(p, i, k);
+          const std::vector<uint32_t> got(nbr.begin() + i * k, nbr.begin() + (i + 1) * k);
+          REQUIRE(got == expected);
+          for (uint32_t j = 1; j < k; ++j) REQUIRE(d2[i * k + j - 1] <= d2[i * k + j]);
+        }
+        std::vector<uint32_t> without_distances;
+        fas::knnAll(without_distances, nullptr, tree, want, 1);
+        REQUIRE(without_distances == nbr);
       }
-    }
   }
 
   SECTION("the result is identical for any thread count") {

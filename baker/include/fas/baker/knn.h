@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace fas {
@@ -41,8 +42,10 @@ class KdTree {
   // The k nearest points to `query`, skipping the point with index `exclude` (kNoPoint: none).
   // Writes min(k, available) entries sorted by (squared distance, index) and returns how many.
   // out_dist2 may be null.
+  // within2: a squared distance within which at least k points (other than `exclude`) are
+  // known to lie, or infinity; it prunes the search and leaves its result unchanged.
   uint32_t nearest(uint32_t* out_indices, float* out_dist2, const float query[3], uint32_t k,
-                   uint32_t exclude = kNoPoint) const;
+                   uint32_t exclude = kNoPoint, float within2 = std::numeric_limits<float>::infinity()) const;
 
  private:
   struct Node {
