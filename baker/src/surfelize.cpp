@@ -288,6 +288,7 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
                                "--normal-neighbors spans several steps");
       }
       report.normal_neighbors = nk;
+      tree = KdTree();  // no more queries: free it before the orientation's scratch
       if (context) context->report("surfelize", 0.65f);
       const bool all_free = normals_to_estimate == n;
       // The mask now marks the normals to keep: given ones seed the propagation.

@@ -280,6 +280,29 @@ TEST_CASE("surfelize point normals") {
   }
 }
 
+namespace {
+
+// The exactly flat neighborhoods among the k nearest of every point of `p`.
+uint64_t exactlyFlatCount(const std::vector<float>& p, uint32_t k) {
+  const size_t n = p.size() / 3;
+  fas::KdTree tree;
+  tree.build(p.data(), n);
+  std::vector<uint32_t> nbr;
+  const uint32_t row = fas::knnAll(nbr, nullptr, tree, k);
+  std::vector<float> normals(p.size());
+  uint64_t flat = ~uint64_t(0);
+  fas::estimateNormals(normals.data(), p.data(), n, nbr.data(), row, row, nullptr, &flat);
+  return flat;
+}
+
+// Angle between two unit lines (the sign of a normal ignored), degrees.
+double lineAngleDeg(const float* a, const float* b) {
+  const float d = std::fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
+  return std::acos(std::min(1.f, d)) * 180.0 / kPi;
+}
+
+}  // namespace
+
 // A plane tilted by atan(0.3) = 16.7 degrees about y, sampled on a unit grid with its height
 // quantized to steps of 1.5 (as a depth camera quantizes depth): flat steps 5 columns wide.
 TEST_CASE("estimateNormals on quantized depth: exactly flat neighborhoods are counted") {
@@ -306,9 +329,7 @@ TEST_CASE("estimateNormals on quantized depth: exactly flat neighborhoods are co
     size_t interior = 0;
     for (size_t i = 0; i < n; ++i) {
       if (p[3 * i] < 6.f || p[3 * i] > side - 7.f || p[3 * i + 1] < 6.f || p[3 * i + 1] > side - 7.f) continue;
-      const float* q = &normals[3 * i];
-      const float d = std::fabs(q[0] * true_normal[0] + q[1] * true_normal[1] + q[2] * true_normal[2]);
-      sum += std::acos(std::min(1.f, d)) * 180.0 / kPi;
+      sum += lineAngleDeg(&normals[3 * i], true_normal);
       ++interior;
     }
     mean_error_deg = sum / double(interior);
@@ -336,11 +357,7 @@ TEST_CASE("estimateNormals on quantized depth: exactly flat neighborhoods are co
     };
     auto meanError = [&](const fas::SurfelCloud& c) {
       double sum = 0.0;
-      for (size_t i = 0; i < n; ++i) {
-        const float* q = &c.normals[3 * i];
-        const float d = std::fabs(q[0] * true_normal[0] + q[1] * true_normal[1] + q[2] * true_normal[2]);
-        sum += std::acos(std::min(1.f, d)) * 180.0 / kPi;
-      }
+      for (size_t i = 0; i < n; ++i) sum += lineAngleDeg(&c.normals[3 * i], true_normal);
       return sum / double(n);
     };
     fas::SurfelCloud widened, kept;
@@ -364,22 +381,8 @@ TEST_CASE("estimateNormals on quantized depth: exactly flat neighborhoods are co
   SECTION("a measured surface is never flat to float precision; a synthetic plane always is") {
     std::vector<float> noisy(p);
     for (size_t i = 0; i < n; ++i) noisy[3 * i + 2] = slope * noisy[3 * i] + rng.uniform(-0.01f, 0.01f);
-    fas::KdTree t2;
-    t2.build(noisy.data(), n);
-    std::vector<uint32_t> nb2;
-    const uint32_t row2 = fas::knnAll(nb2, nullptr, t2, 16);
-    std::vector<float> normals(p.size());
-    uint64_t planar = 7;
-    fas::estimateNormals(normals.data(), noisy.data(), n, nb2.data(), row2, row2, nullptr, &planar);
-    REQUIRE(planar == 0);
+    REQUIRE(exactlyFlatCount(noisy, 16) == 0);
     const fas::SurfelCloud grid = fas::test::makePlaneGrid(20, 20, 0.1f, 0.075f);
-    fas::KdTree t3;
-    t3.build(grid.positions.data(), grid.size());
-    std::vector<uint32_t> nb3;
-    const uint32_t row3 = fas::knnAll(nb3, nullptr, t3, 16);
-    std::vector<float> grid_normals(grid.positions.size());
-    fas::estimateNormals(grid_normals.data(), grid.positions.data(), grid.size(), nb3.data(), row3, row3, nullptr,
-                         &planar);
-    REQUIRE(planar == grid.size());
+    REQUIRE(exactlyFlatCount(grid.positions, 16) == grid.size());
   }
 }
