@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "common/data.h"
+#include "common/scratch_dir.h"
 #include "fas/formats/asset_reader.h"
 #include "fas/formats/io.h"
 
@@ -47,12 +48,6 @@ std::string slurp(const std::string& path) {
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();
-}
-
-std::string tempDir() {
-  char tmpl[] = "/tmp/fas_test_cli_XXXXXX";
-  REQUIRE(mkdtemp(tmpl) != nullptr);
-  return tmpl;
 }
 
 Result runBake(const std::vector<std::string>& args, const std::string& dir) {
@@ -181,7 +176,8 @@ void checkBakedAsset(const std::string& path, size_t levels, bool compressed) {
 }  // namespace
 
 TEST_CASE("fas-bake usage") {
-  const std::string dir = tempDir();
+  const fas::test::ScratchDir scratch("fas_test_cli");
+  const std::string& dir = scratch.path();
   SECTION("--help prints the usage on stdout and exits 0") {
     const Result r = runBake({"--help"}, dir);
     REQUIRE(r.code == 0);
@@ -240,7 +236,8 @@ TEST_CASE("fas-bake usage") {
 TEST_CASE("fas-bake bakes real models") {
   FAS_REQUIRE_DATA("standardcyborg_sven/Expected.ply");
   const std::string sven = fas::test::dataPath("standardcyborg_sven/Expected.ply");
-  const std::string dir = tempDir();
+  const fas::test::ScratchDir scratch("fas_test_cli");
+  const std::string& dir = scratch.path();
 
   SECTION("a colored surfel scan bakes to a valid .gltf + .bin with a report") {
     const Result r = runBake({sven, dir + "/sven.gltf", "--levels", "5", "--report", dir + "/report.json"}, dir);
@@ -334,7 +331,8 @@ TEST_CASE("fas-bake bakes real models") {
 
 TEST_CASE("fas-bake bakes the Bunny") {
   FAS_REQUIRE_DATA("bunny/bun_zipper.ply");
-  const std::string dir = tempDir();
+  const fas::test::ScratchDir scratch("fas_test_cli");
+  const std::string& dir = scratch.path();
   const Result r = runBake({"-q", fas::test::dataPath("bunny/bun_zipper.ply"), dir + "/bunny.glb", "--levels", "5"}, dir);
   INFO(r.err);
   REQUIRE(r.code == 0);
@@ -344,7 +342,8 @@ TEST_CASE("fas-bake bakes the Bunny") {
 TEST_CASE("fas-bake --points --viewpoint and --plane-fit on the Bunny") {
   FAS_REQUIRE_DATA("bunny/bun_zipper.ply");
   const std::string bunny = fas::test::dataPath("bunny/bun_zipper.ply");
-  const std::string dir = tempDir();
+  const fas::test::ScratchDir scratch("fas_test_cli");
+  const std::string& dir = scratch.path();
   SECTION("--points estimates the vertices' normals and radii; --viewpoint orients them without propagation") {
     const Result mesh = runBake({"--info", bunny, "--json"}, dir);
     REQUIRE(mesh.code == 0);

@@ -9,18 +9,13 @@
 #include <set>
 #include <string>
 
+#include "common/scratch_dir.h"
 #include "common/synthetic.h"
 #include "fas/formats/asset_reader.h"
 #include "fas/formats/asset_writer.h"
 #include "formats/asset_fixture.h"
 
 namespace {
-
-std::string tempDir() {
-  char tmpl[] = "/tmp/fas_test_asset_reader_XXXXXX";
-  REQUIRE(mkdtemp(tmpl) != nullptr);
-  return tmpl;
-}
 
 // Rewrites the JSON chunk of a GLB (the BIN chunk stays as it is).
 std::vector<uint8_t> editGlb(const std::vector<uint8_t>& glb, void (*edit)(nlohmann::ordered_json&)) {
@@ -119,13 +114,15 @@ TEST_CASE("readAssetFromMemory") {
     }
   }
   SECTION("a .gltf with its .bin reads back from disk") {
-    const std::string dir = tempDir();
+    const fas::test::ScratchDir scratch("fas_test_asset_reader");
+    const std::string& dir = scratch.path();
     REQUIRE(fas::writeAsset(dir + "/m.gltf", a, {}, error));
     REQUIRE(fas::readAsset(dir + "/m.gltf", r, error));
     REQUIRE(r.asset.parent == a.parent);
   }
   SECTION("a file name with spaces and '#' is percent-encoded in the uri and read back") {
-    const std::string dir = tempDir();
+    const fas::test::ScratchDir scratch("fas_test_asset_reader");
+    const std::string& dir = scratch.path();
     REQUIRE(fas::writeAsset(dir + "/my model#1.gltf", a, {}, error));
     std::ifstream f(dir + "/my model#1.gltf");
     const auto j = nlohmann::json::parse(f);
@@ -134,14 +131,16 @@ TEST_CASE("readAssetFromMemory") {
     REQUIRE(r.asset.parent == a.parent);
   }
   SECTION("a truncated .bin is rejected as truncated") {
-    const std::string dir = tempDir();
+    const fas::test::ScratchDir scratch("fas_test_asset_reader");
+    const std::string& dir = scratch.path();
     REQUIRE(fas::writeAsset(dir + "/m.gltf", a, {}, error));
     REQUIRE(truncate((dir + "/m.bin").c_str(), 1000) == 0);
     REQUIRE_FALSE(fas::readAsset(dir + "/m.gltf", r, error));
     REQUIRE(error == dir + "/m.gltf: m.bin is shorter than its byteLength (truncated)");
   }
   SECTION("a buffer uri leading out of the asset's directory is rejected") {
-    const std::string dir = tempDir();
+    const fas::test::ScratchDir scratch("fas_test_asset_reader");
+    const std::string& dir = scratch.path();
     REQUIRE(fas::writeAsset(dir + "/m.gltf", a, {}, error));
     for (const char* uri : {"../m.bin", "%2E%2E%2Fm.bin", "/etc/passwd", "data:application/octet-stream;base64,AAAA", "m.bin%"}) {
       std::ifstream in(dir + "/m.gltf");
@@ -153,7 +152,8 @@ TEST_CASE("readAssetFromMemory") {
     }
   }
   SECTION("a .gltf whose .bin is missing is an error naming the file") {
-    const std::string dir = tempDir();
+    const fas::test::ScratchDir scratch("fas_test_asset_reader");
+    const std::string& dir = scratch.path();
     REQUIRE(fas::writeAsset(dir + "/m.gltf", a, {}, error));
     REQUIRE(unlink((dir + "/m.bin").c_str()) == 0);
     REQUIRE_FALSE(fas::readAsset(dir + "/m.gltf", r, error));

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "common/scratch_dir.h"
 #include "fas/formats/asset_writer.h"
 #include "fas/formats/ply.h"
 #include "fas/runtime/hierarchy.h"
@@ -19,12 +20,6 @@ nlohmann::json glbJson(const std::vector<uint8_t>& glb) {
   uint32_t len;
   std::memcpy(&len, glb.data() + 12, 4);
   return nlohmann::json::parse(glb.begin() + 20, glb.begin() + 20 + len);
-}
-
-std::string tempDir() {
-  char tmpl[] = "/tmp/fas_test_asset_writer_XXXXXX";
-  REQUIRE(mkdtemp(tmpl) != nullptr);
-  return tmpl;
 }
 
 }  // namespace
@@ -177,7 +172,8 @@ TEST_CASE("buildAssetFiles") {
 TEST_CASE("buildAssetFilesStreamed") {
   // 96,000 surfels: the finest level's attributes span several of the stream's 1 MiB pieces.
   const fas::BakedAsset a = fas::test::makeTestAsset(320, 300, 3);
-  const std::string dir = tempDir();
+  const fas::test::ScratchDir scratch("fas_test_asset_writer");
+  const std::string& dir = scratch.path();
   std::string error;
   auto written = [&](const std::string& name, bool streamed, bool compress) {
     fas::AssetWriteOptions options;
@@ -215,12 +211,12 @@ TEST_CASE("buildAssetFilesStreamed") {
         REQUIRE(size_t(diff.first - streamed[f].begin()) == streamed[f].size());
       }
     }
-  rmdir(dir.c_str());
 }
 
 TEST_CASE("writeAsset") {
   const fas::BakedAsset a = fas::test::makeTestAsset();
-  const std::string dir = tempDir();
+  const fas::test::ScratchDir scratch("fas_test_asset_writer");
+  const std::string& dir = scratch.path();
   std::string error;
   SECTION("a .gltf and its .bin appear together") {
     REQUIRE(fas::writeAsset(dir + "/m.gltf", a, {}, error));

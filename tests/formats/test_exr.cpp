@@ -3,14 +3,13 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <cstdio>
-#include <filesystem>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include <stb_image.h>
 
+#include "common/scratch_dir.h"
 #include "fas/formats/exr.h"
 #include "fas/formats/io.h"
 #include "fas/formats/image.h"
@@ -58,12 +57,12 @@ TEST_CASE("encodeExr and decodeExr", "[exr]") {
 
   SECTION("a file written to disk reads back") {
     const fas::ExrImage img = makeRenderLike(8, 8);
-    const std::string path = (std::filesystem::temp_directory_path() / "fas-test-exr-roundtrip.exr").string();
+    const fas::test::ScratchDir dir("fas_test_exr");
+    const std::string path = dir.file("roundtrip.exr");
     std::string error;
     REQUIRE(fas::writeExr(path, img, error));
     fas::ExrImage back;
     REQUIRE(fas::readExr(back, path, error));
-    std::remove(path.c_str());
     CHECK(back.find("Z")->data == img.find("Z")->data);
   }
 

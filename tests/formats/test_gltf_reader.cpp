@@ -1,14 +1,11 @@
 #include <catch2/catch.hpp>
 
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string>
 
 #include "common/data.h"
+#include "common/scratch_dir.h"
 #include "common/synthetic.h"
 #include "fas/formats/gltf_reader.h"
 #include "fas/formats/image.h"
@@ -65,12 +62,6 @@ bool read(const GltfBuilder& b, fas::InputModel& model, fas::ReadReport& report,
   return read(bytesOf(b.gltf()), "mem.gltf", model, report, error);
 }
 
-std::string tempDir() {
-  char tmpl[] = "/tmp/fas_test_gltf_XXXXXX";
-  REQUIRE(mkdtemp(tmpl) != nullptr);
-  return tmpl;
-}
-
 void writeText(const std::string& path, const std::string& text) {
   std::string error;
   REQUIRE(fas::writeFileAtomic(path, text.data(), text.size(), error));
@@ -119,7 +110,8 @@ TEST_CASE("readGltf") {
     }
   }
 
-  const std::string dir = tempDir();
+  const fas::test::ScratchDir scratch("fas_test_gltf");
+  const std::string& dir = scratch.path();
   const std::vector<uint8_t> png = texturePng();
   GltfBuilder b;
   const int pos = b.floats(kQuadPositions, "VEC3", 3);
@@ -171,10 +163,6 @@ TEST_CASE("readGltf") {
     REQUIRE_FALSE(fas::readGltf(dir + "/none.glb", model, report, error));
     CHECK_THAT(error, StartsWith(dir + "/none.glb: cannot open file"));
   }
-  std::remove((dir + "/quad.gltf").c_str());
-  std::remove((dir + "/quad.bin").c_str());
-  std::remove((dir + "/tex.png").c_str());
-  rmdir(dir.c_str());
 }
 
 TEST_CASE("readGltfFromMemory") {

@@ -1,13 +1,12 @@
 #include <catch2/catch.hpp>
 
 #include <stb_image_write.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cstdio>
 #include <cstdlib>
 #include <string>
 
+#include "common/scratch_dir.h"
 #include "fas/formats/image.h"
 
 using Catch::Matchers::EndsWith;
@@ -128,9 +127,8 @@ TEST_CASE("encodePng of an RGB8 or RGBA8 pixel buffer") {
 }
 
 TEST_CASE("writePng and readImage") {
-  char tmpl[] = "/tmp/fas_test_image_XXXXXX";
-  REQUIRE(mkdtemp(tmpl) != nullptr);
-  const std::string dir = tmpl;
+  const fas::test::ScratchDir scratch("fas_test_image");
+  const std::string& dir = scratch.path();
   fas::Image image;
   std::string error;
 
@@ -140,7 +138,6 @@ TEST_CASE("writePng and readImage") {
     REQUIRE(fas::readImage(path, image, error));
     CHECK(image.width == 3);
     CHECK(image.rgba == kRgba);
-    std::remove(path.c_str());
   }
   SECTION("a failed write names the file and leaves nothing") {
     const std::string path = dir + "/no/such/dir/a.png";
@@ -159,5 +156,4 @@ TEST_CASE("writePng and readImage") {
     REQUIRE_FALSE(fas::readImage(dir + "/none.png", image, error));
     CHECK_THAT(error, StartsWith(dir + "/none.png: cannot open file"));
   }
-  rmdir(dir.c_str());
 }

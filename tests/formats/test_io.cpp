@@ -1,24 +1,16 @@
 #include <catch2/catch.hpp>
 
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <cstdio>
+#include <filesystem>
 #include <new>
 #include <string>
 
+#include "common/scratch_dir.h"
 #include "fas/formats/io.h"
 
-namespace {
-std::string tempDir() {
-  char tmpl[] = "/tmp/fas_test_io_XXXXXX";
-  REQUIRE(mkdtemp(tmpl) != nullptr);
-  return tmpl;
-}
-}  // namespace
-
 TEST_CASE("readFileBytes") {
-  const std::string dir = tempDir();
+  const fas::test::ScratchDir scratch("fas_test_io");
+  const std::string& dir = scratch.path();
   std::vector<uint8_t> bytes;
   std::string error;
 
@@ -36,9 +28,7 @@ TEST_CASE("readFileBytes") {
     REQUIRE(fas::writeFileAtomic(path, data, sizeof(data), error));
     REQUIRE(fas::readFileBytes(path, bytes, error));
     REQUIRE(bytes == std::vector<uint8_t>(data, data + 4));
-    std::remove(path.c_str());
   }
-  rmdir(dir.c_str());
 }
 
 TEST_CASE("writeFilesAtomic leaves nothing behind when it cannot write") {
@@ -49,7 +39,8 @@ TEST_CASE("writeFilesAtomic leaves nothing behind when it cannot write") {
 }
 
 TEST_CASE("writeFilesAtomic writes a streamed part after the bytes and the tail") {
-  const std::string dir = tempDir();
+  const fas::test::ScratchDir scratch("fas_test_io");
+  const std::string& dir = scratch.path();
   const std::string path = dir + "/s.bin";
   std::string error;
   fas::OutputFile f{path, {1, 2}, {3}};
@@ -92,8 +83,8 @@ TEST_CASE("writeFilesAtomic writes a streamed part after the bytes and the tail"
     };
     REQUIRE_THROWS_AS(fas::writeFilesAtomic({f}, error), std::bad_alloc);
   }
-  // Every section leaves the folder empty: rmdir fails on anything left, temporary files too.
-  REQUIRE(rmdir(dir.c_str()) == 0);
+  // Every section leaves the folder empty (the first removes its output): no temporary files.
+  REQUIRE(std::filesystem::is_empty(dir));
 }
 
 TEST_CASE("fileExtension is lower case and ignores dots in folders") {

@@ -1,13 +1,11 @@
 #include <catch2/catch.hpp>
 
 #include <sys/stat.h>
-#include <unistd.h>
 
-#include <algorithm>
-#include <cstdio>
 #include <string>
 
 #include "common/data.h"
+#include "common/scratch_dir.h"
 #include "common/synthetic.h"
 #include "fas/data/color.h"
 #include "fas/formats/image.h"
@@ -18,33 +16,17 @@ using Catch::Matchers::StartsWith;
 
 namespace {
 
-// A folder with the files of one test, removed afterwards (files first).
-struct TempDir {
-  std::string path;
-  std::vector<std::string> files;
-  TempDir() {
-    char tmpl[] = "/tmp/fas_test_obj_XXXXXX";
-    REQUIRE(mkdtemp(tmpl) != nullptr);
-    path = tmpl;
-  }
-  ~TempDir() {
-    for (auto it = files.rbegin(); it != files.rend(); ++it) std::remove(it->c_str());
-    rmdir(path.c_str());
-  }
-  std::string write(const std::string& name, const std::string& text) {
-    const std::string p = path + "/" + name;
-    std::string error;
-    REQUIRE(fas::writeFileAtomic(p, text.data(), text.size(), error));
-    if (std::find(files.begin(), files.end(), p) == files.end()) files.push_back(p);
-    return p;
-  }
-  std::string dir(const std::string& name) {
-    const std::string p = path + "/" + name;
-    REQUIRE(mkdir(p.c_str(), 0700) == 0);
-    files.push_back(p);  // rmdir through remove() once its files are gone
-    return p;
-  }
-};
+// Writes `text` to the file `name` in `dir` and returns its path.
+std::string writeIn(const fas::test::ScratchDir& dir, const std::string& name, const std::string& text) {
+  const std::string p = dir.file(name);
+  std::string error;
+  REQUIRE(fas::writeFileAtomic(p, text.data(), text.size(), error));
+  return p;
+}
+
+void makeDirIn(const fas::test::ScratchDir& dir, const std::string& name) {
+  REQUIRE(mkdir(dir.file(name).c_str(), 0700) == 0);
+}
 
 // 2x1 texture: red, blue.
 std::string texturePng() {
@@ -75,7 +57,7 @@ TEST_CASE("readObj") {
   fas::InputModel model;
   fas::ReadReport report;
   std::string error;
-  TempDir tmp;
+  const fas::test::ScratchDir tmp("fas_test_obj");
 
   SECTION("spot loads with the texture given beside it") {
     FAS_REQUIRE_DATA("spot/spot_triangulated.obj");
@@ -112,10 +94,10 @@ TEST_CASE("readObj") {
     CHECK(hasWarning(report, "UVs unused"));
   }
   SECTION("map_Kd of the .mtl is found relative to the .mtl and UVs flip to v down") {
-    tmp.dir("tex");
-    tmp.write("tex/quad.png", texturePng());
-    tmp.write("quad.mtl", "newmtl textured\nKd 0.5 0.5 0.5\nmap_Kd tex/quad.png\n");
-    const std::string obj = tmp.write("quad.obj", kQuadObj);
+    makeDirIn(tmp, "tex");
+    writeIn(tmp, "tex/quad.png", texturePng());
+    writeIn(tmp, "quad.mtl", "newmtl textured\nKd 0.5 0.5 0.5\nmap_Kd tex/quad.png\n");
+    const std::string obj = writeIn(tmp, "quad.obj", kQuadObj);
     REQUIRE(fas::readObj(obj, "", model, report, error));
     // Each corner's vt equals its (x, y) here, so every vertex must have uv = (x, 1 - y).
     REQUIRE(model.vertexCount() == 4);
@@ -145,20 +127,20 @@ TEST_CASE("readObj") {
     CHECK(report.attributes == std::vector<std::string>{"position", "uv", "texture"});
   }
   SECTION("the texture argument overrides the .mtl's map_Kd") {
-    tmp.write("quad.mtl", "newmtl textured\nmap_Kd missing.png\n");
-    const std::string png = tmp.write("given.png", texturePng());
-    const std::string obj = tmp.write("quad.obj", kQuadObj);
+    writeIn(tmp, "quad.mtl", "newmtl textured\nmap_Kd missing.png\n");
+    const std::string png = writeIn(tmp, "given.png", texturePng());
+    const std::string obj = writeIn(tmp, "quad.obj", kQuadObj);
     REQUIRE(fas::readObj(obj, png, model, report, error));
     REQUIRE(model.images.size() == 1);
     CHECK(model.images[0].width == 2);
     CHECK(hasWarning(report, "overrides the .mtl's map_Kd"));
   }
   SECTION("a position used with two UVs becomes two vertices, in first-use order") {
-    const std::string obj = tmp.write("seam.obj",
-                                      "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n"
-                                      "vt 0 0\nvt 1 0\nvt 0 1\nvt 0.5 0.5\n"
-                                      "f 1/1 2/2 3/3\nf 2/4 4/2 3/3\n");
-    const std::string png = tmp.write("t.png", texturePng());
+    const std::string obj = writeIn(tmp, "seam.obj",
+                                    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n"
+                                    "vt 0 0\nvt 1 0\nvt 0 1\nvt 0.5 0.5\n"
+                                    "f 1/1 2/2 3/3\nf 2/4 4/2 3/3\n");
+    const std::string png = writeIn(tmp, "t.png", texturePng());
     REQUIRE(fas::readObj(obj, png, model, report, error));
     // Corners (1,1) (2,2) (3,3) (2,4) (4,2) (3,3): five distinct pairs.
     CHECK(model.vertexCount() == 5);
@@ -168,9 +150,9 @@ TEST_CASE("readObj") {
     CHECK(model.uvs[2 * 3 + 1] == 0.5f);
   }
   SECTION("normals are read per corner and relative indices resolve") {
-    const std::string obj = tmp.write("n.obj",
-                                      "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 0 -1\n"
-                                      "f -3//1 -2//1 -1//1\nf 1//2 3//2 2//2\n");
+    const std::string obj = writeIn(tmp, "n.obj",
+                                    "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 0 -1\n"
+                                    "f -3//1 -2//1 -1//1\nf 1//2 3//2 2//2\n");
     REQUIRE(fas::readObj(obj, "", model, report, error));
     CHECK(model.vertexCount() == 6);
     CHECK(model.triangles == std::vector<uint32_t>{0, 1, 2, 3, 4, 5});
@@ -179,7 +161,7 @@ TEST_CASE("readObj") {
     CHECK(report.attributes == std::vector<std::string>{"position", "normal"});
   }
   SECTION("vertex colors are read as sRGB and converted to linear") {
-    const std::string obj = tmp.write("c.obj", "v 0 0 0 1 0.5 0\nv 1 0 0 0 0 1\nv 0 1 0 0.2 0.2 0.2\nf 1 2 3\n");
+    const std::string obj = writeIn(tmp, "c.obj", "v 0 0 0 1 0.5 0\nv 1 0 0 0 0 1\nv 0 1 0 0.2 0.2 0.2\nf 1 2 3\n");
     REQUIRE(fas::readObj(obj, "", model, report, error));
     REQUIRE(model.colors.size() == 9);
     CHECK(model.colors[0] == 1.f);
@@ -188,17 +170,17 @@ TEST_CASE("readObj") {
     CHECK(report.attributes == std::vector<std::string>{"position", "color"});
   }
   SECTION("vertex colors written as 0..255 are scaled, with a warning") {
-    const std::string obj = tmp.write("c.obj", "v 0 0 0 255 0 0\nv 1 0 0 0 51 0\nv 0 1 0 0 0 0\nf 1 2 3\n");
+    const std::string obj = writeIn(tmp, "c.obj", "v 0 0 0 255 0 0\nv 1 0 0 0 51 0\nv 0 1 0 0 0 0\nf 1 2 3\n");
     REQUIRE(fas::readObj(obj, "", model, report, error));
     CHECK(model.colors[0] == 1.f);
     CHECK(model.colors[4] == Approx(fas::srgbToLinear(0.2f)));
     CHECK(hasWarning(report, "0..255"));
   }
   SECTION("untextured materials keep Kd and give per-triangle material indices") {
-    tmp.write("m.mtl", "newmtl red\nKd 1 0 0\nnewmtl green\nKd 0 1 0\n");
-    const std::string obj = tmp.write("m.obj",
-                                      "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
-                                      "usemtl green\nf 1 2 3\nusemtl red\nf 1 3 2\nusemtl green\nf 2 3 1\n");
+    writeIn(tmp, "m.mtl", "newmtl red\nKd 1 0 0\nnewmtl green\nKd 0 1 0\n");
+    const std::string obj = writeIn(tmp, "m.obj",
+                                    "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                                    "usemtl green\nf 1 2 3\nusemtl red\nf 1 3 2\nusemtl green\nf 2 3 1\n");
     REQUIRE(fas::readObj(obj, "", model, report, error));
     REQUIRE(model.materials.size() == 2);
     CHECK(model.materials[0].base_color_factor[1] == 1.f);
@@ -207,14 +189,14 @@ TEST_CASE("readObj") {
     CHECK(model.triangle_materials == std::vector<uint32_t>{0, 1, 0});
   }
   SECTION("an OBJ with vertices and no faces is a point set") {
-    const std::string obj = tmp.write("p.obj", "v 0 0 0\nv 1 0 0\nvn 0 0 1\nvn 0 1 0\n");
+    const std::string obj = writeIn(tmp, "p.obj", "v 0 0 0\nv 1 0 0\nvn 0 0 1\nvn 0 1 0\n");
     REQUIRE(fas::readObj(obj, "", model, report, error));
     CHECK_FALSE(model.isMesh());
     CHECK(model.vertexCount() == 2);
     CHECK(model.normals == std::vector<float>{0, 0, 1, 0, 1, 0});
   }
   SECTION("a convex pentagon becomes three triangles of the same total area") {
-    const std::string obj = tmp.write("pent.obj", "v 0 0 0\nv 2 0 0\nv 3 1 0\nv 1 2 0\nv -1 1 0\nf 1 2 3 4 5\n");
+    const std::string obj = writeIn(tmp, "pent.obj", "v 0 0 0\nv 2 0 0\nv 3 1 0\nv 1 2 0\nv -1 1 0\nf 1 2 3 4 5\n");
     REQUIRE(fas::readObj(obj, "", model, report, error));
     REQUIRE(model.triangleCount() == 3);
     float area = 0;
@@ -227,14 +209,14 @@ TEST_CASE("readObj") {
     CHECK(area == Approx(5.f));  // shoelace area of the pentagon, counter-clockwise
   }
   SECTION("CRLF line ends and a UTF-8 byte order mark are accepted") {
-    const std::string obj = tmp.write("crlf.obj", "\xEF\xBB\xBFv 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nvn 0 0 1\r\nf 1//1 2//1 3//1\r\n");
+    const std::string obj = writeIn(tmp, "crlf.obj", "\xEF\xBB\xBFv 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nvn 0 0 1\r\nf 1//1 2//1 3//1\r\n");
     REQUIRE(fas::readObj(obj, "", model, report, error));
     CHECK(model.positions == std::vector<float>{0, 0, 0, 1, 0, 0, 0, 1, 0});
     CHECK(model.normals == std::vector<float>{0, 0, 1, 0, 0, 1, 0, 0, 1});
     CHECK(model.triangles == std::vector<uint32_t>{0, 1, 2});
   }
   SECTION("a missing .mtl is a warning, not an error") {
-    const std::string obj = tmp.write("quad.obj", kQuadObj);
+    const std::string obj = writeIn(tmp, "quad.obj", kQuadObj);
     REQUIRE(fas::readObj(obj, "", model, report, error));
     CHECK(model.triangleCount() == 2);
     CHECK(hasWarning(report, "material file 'quad.mtl' not found"));
@@ -245,33 +227,33 @@ TEST_CASE("readObj rejects bad input with one line naming the file") {
   fas::InputModel model;
   fas::ReadReport report;
   std::string error;
-  TempDir tmp;
+  const fas::test::ScratchDir tmp("fas_test_obj");
   auto rejects = [&](const std::string& text, const std::string& texture = "") {
-    const std::string obj = tmp.write("bad.obj", text);
+    const std::string obj = writeIn(tmp, "bad.obj", text);
     const bool ok = fas::readObj(obj, texture, model, report, error);
     CHECK(model.positions.empty());
     CHECK(error.find('\n') == std::string::npos);
     return !ok;
   };
-  const std::string obj = tmp.path + "/bad.obj";
+  const std::string obj = tmp.path() + "/bad.obj";
 
   SECTION("a texture file that does not exist") {
-    REQUIRE(rejects(kQuadObj, tmp.path + "/none.png"));
-    CHECK_THAT(error, StartsWith(obj + ": texture " + tmp.path + "/none.png: cannot open file"));
+    REQUIRE(rejects(kQuadObj, tmp.path() + "/none.png"));
+    CHECK_THAT(error, StartsWith(obj + ": texture " + tmp.path() + "/none.png: cannot open file"));
   }
   SECTION("a map_Kd that does not exist") {
-    tmp.write("quad.mtl", "newmtl textured\nmap_Kd none.png\n");
+    writeIn(tmp, "quad.mtl", "newmtl textured\nmap_Kd none.png\n");
     REQUIRE(rejects(std::string("mtllib quad.mtl\n") + kQuadObj));
-    CHECK_THAT(error, StartsWith(obj + ": texture 'none.png' (map_Kd of material 'textured'): " + tmp.path +
+    CHECK_THAT(error, StartsWith(obj + ": texture 'none.png' (map_Kd of material 'textured'): " + tmp.path() +
                                  "/none.png: cannot open file"));
   }
   SECTION("a texture that does not decode") {
-    const std::string png = tmp.write("bad.png", "not an image at all");
+    const std::string png = writeIn(tmp, "bad.png", "not an image at all");
     REQUIRE(rejects(kQuadObj, png));
     CHECK_THAT(error, StartsWith(obj + ": texture " + png + ": cannot decode image"));
   }
   SECTION("a texture but no UVs") {
-    const std::string png = tmp.write("t.png", texturePng());
+    const std::string png = writeIn(tmp, "t.png", texturePng());
     REQUIRE(rejects("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", png));
     CHECK(error == obj + ": a texture is given but no face has UVs (vt)");
   }
@@ -314,8 +296,8 @@ TEST_CASE("readObj rejects bad input with one line naming the file") {
     CHECK(error == obj + ": file is empty (0 bytes)");
   }
   SECTION("a file that does not exist") {
-    REQUIRE_FALSE(fas::readObj(tmp.path + "/none.obj", "", model, report, error));
-    CHECK_THAT(error, StartsWith(tmp.path + "/none.obj: cannot open file"));
+    REQUIRE_FALSE(fas::readObj(tmp.path() + "/none.obj", "", model, report, error));
+    CHECK_THAT(error, StartsWith(tmp.path() + "/none.obj: cannot open file"));
   }
 }
 
@@ -326,12 +308,12 @@ TEST_CASE("readObj survives random damage") {
       "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 1\n"
       "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nvn 0 0 -1\n"
       "f 1/1/1 2/2/1 3/3/1 4/4/1\nf 1/1/2 2/2/2 5/3/2\nf -1/-1/-1 -2/-2/-2 -3/-3/-2\n";
-  TempDir tmp;
+  const fas::test::ScratchDir tmp("fas_test_obj");
   const uint8_t texel[4] = {9, 9, 9, 255};
   std::vector<uint8_t> png;
   std::string error;
   REQUIRE(fas::encodePng(texel, 1, 1, 4, png, error));
-  const std::string texture = tmp.write("t.png", std::string(png.begin(), png.end()));
+  const std::string texture = writeIn(tmp, "t.png", std::string(png.begin(), png.end()));
   fas::test::Rng rng(7);
   int errors = 0;
   for (int round = 0; round < 300; ++round) {
@@ -342,7 +324,7 @@ TEST_CASE("readObj survives random damage") {
       const char* alphabet = "0123456789-/ .\nvftn#e";
       text[at] = alphabet[rng.next() % 21];
     }
-    const std::string path = tmp.write("d.obj", text);
+    const std::string path = writeIn(tmp, "d.obj", text);
     fas::InputModel model;
     fas::ReadReport report;
     if (fas::readObj(path, round % 2 ? texture : "", model, report, error)) {

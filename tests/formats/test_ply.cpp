@@ -1,7 +1,5 @@
 #include <catch2/catch.hpp>
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/scratch_dir.h"
 #include "common/synthetic.h"
 #include "fas/data/color.h"
 #include "fas/formats/io.h"
@@ -502,9 +501,8 @@ TEST_CASE("readPlyFromMemory fixes record-level problems with one warning each")
 }
 
 TEST_CASE("readPly") {
-  char tmpl[] = "/tmp/fas_test_ply_XXXXXX";
-  REQUIRE(mkdtemp(tmpl) != nullptr);
-  const std::string dir = tmpl;
+  const fas::test::ScratchDir scratch("fas_test_ply");
+  const std::string& dir = scratch.path();
   fas::InputModel model;
   fas::ReadReport report;
   std::string error;
@@ -517,7 +515,6 @@ TEST_CASE("readPly") {
     REQUIRE(fas::writeFileAtomic(path, "", 0, error));
     REQUIRE_FALSE(fas::readPly(path, model, report, error));
     REQUIRE(error == path + ": file is empty (0 bytes)");
-    std::remove(path.c_str());
   }
   SECTION("errors and warnings name the file by its path") {
     const std::string path = dir + "/bad.ply";
@@ -525,9 +522,7 @@ TEST_CASE("readPly") {
     REQUIRE(fas::writeFileAtomic(path, text.data(), text.size(), error));
     REQUIRE_FALSE(fas::readPly(path, model, report, error));
     REQUIRE(error == path + ": element vertex has no 'z' property");
-    std::remove(path.c_str());
   }
-  rmdir(dir.c_str());
 }
 
 TEST_CASE("writePlyToMemory") {
@@ -597,19 +592,16 @@ TEST_CASE("writePlyToMemory") {
     REQUIRE(r.model.radii == cloud.radii);
   }
   SECTION("writePly writes the same bytes to a file, and readPly reads them") {
-    char tmpl[] = "/tmp/fas_test_ply_XXXXXX";
-    REQUIRE(mkdtemp(tmpl) != nullptr);
-    const std::string path = std::string(tmpl) + "/out.ply";
+    const fas::test::ScratchDir dir("fas_test_ply");
+    const std::string path = dir.file("out.ply");
     std::string error;
     REQUIRE(fas::writePly(path, cloud, error));
     fas::InputModel model;
     fas::ReadReport report;
     REQUIRE(fas::readPly(path, model, report, error));
     REQUIRE(model.positions == cloud.positions);
-    REQUIRE_FALSE(fas::writePly(std::string(tmpl) + "/missing/out.ply", cloud, error));
-    REQUIRE(startsWith(error, std::string(tmpl) + "/missing/out.ply: cannot write output"));
-    std::remove(path.c_str());
-    rmdir(tmpl);
+    REQUIRE_FALSE(fas::writePly(dir.file("missing/out.ply"), cloud, error));
+    REQUIRE(startsWith(error, dir.file("missing/out.ply") + ": cannot write output"));
   }
 }
 
