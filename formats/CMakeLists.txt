@@ -1,4 +1,4 @@
-# fas::formats — all file IO (PLY, glTF/GLB, OBJ, PNG, EXR). The only module that sees tinygltf,
+# fas::formats — all file IO (PLY, PCD, glTF/GLB, OBJ, PNG, EXR). The only module that sees tinygltf,
 # tinyobjloader or OpenEXR. Depends on the plain data types of fas::data and on fas::runtime
 # (the hierarchy layout the asset embeds), never on the baker's algorithms.
 add_library(fas_formats STATIC)
@@ -10,6 +10,7 @@ target_sources(fas_formats PRIVATE
   src/model_reader.cpp
   src/ply_reader.cpp
   src/ply_writer.cpp
+  src/pcd_reader.cpp
   src/obj_reader.cpp
   src/exr.cpp
   src/asset_writer.cpp

@@ -60,7 +60,7 @@ if [ $build -eq 1 ]; then
 fi
 bin=$build_dir/tests/fuzz
 all_targets=()
-for t in ply gltf obj hierarchy asset args; do
+for t in ply pcd gltf obj hierarchy asset args; do
   [ -x "$bin/fuzz_$t" ] && all_targets+=("$t")
 done
 [ ${#targets[@]} -eq 0 ] && targets=("${all_targets[@]}")

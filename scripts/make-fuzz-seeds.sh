@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds the fuzz seed corpora in OUT_DIR/<target>/ (ply, gltf, obj, hierarchy, asset, args):
+# Builds the fuzz seed corpora in OUT_DIR/<target>/ (ply, pcd, gltf, obj, hierarchy, asset, args):
 # the hand-made seeds of tests/fuzz/seeds/, the inputs of tests/regression/, and small slices of
 # the real models in the data folder (default: ../shared/data beside the checkout), made here at
 # run time and never stored in the repository. A slice is the model's header with its counts
@@ -10,7 +10,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=${1:?usage: make-fuzz-seeds.sh OUT_DIR [DATA_DIR]}
 data=${2:-$root/../shared/data}
-mkdir -p "$out"/{ply,gltf,obj,hierarchy,asset,args}
+mkdir -p "$out"/{ply,pcd,gltf,obj,hierarchy,asset,args}
 
 # Hand-made seeds and regression inputs, by extension.
 for dir in "$root/tests/fuzz/seeds"/* "$root/tests/regression"; do
@@ -19,6 +19,7 @@ for dir in "$root/tests/fuzz/seeds"/* "$root/tests/regression"; do
     [ -f "$f" ] || continue
     case "$f" in
       *.ply) cp "$f" "$out/ply/" ;;
+      *.pcd) cp "$f" "$out/pcd/" ;;
       *.gltf | *.glb) cp "$f" "$out/gltf/"; cp "$f" "$out/asset/" ;;
       *.obj) cp "$f" "$out/obj/" ;;
       *.hier) cp "$f" "$out/hierarchy/" ;;
@@ -143,6 +144,6 @@ printf -- '--help' > "$out/args/help"
 printf -- '--version' > "$out/args/version"
 printf -- '--\000-in.ply\000-out.glb' > "$out/args/dashdash"
 
-for t in ply gltf obj hierarchy asset args; do
+for t in ply pcd gltf obj hierarchy asset args; do
   echo "make-fuzz-seeds: $t: $(find "$out/$t" -type f | wc -l) seeds"
 done

@@ -13,7 +13,7 @@ const char* bakeUsage() {
   return "usage: fas-bake INPUT OUTPUT [options]\n"
          "       fas-bake --info INPUT [--json]\n"
          "\n"
-         "Bakes a mesh or point set (PLY, glTF/GLB, OBJ) into a multi-level glTF point asset with\n"
+         "Bakes a mesh or point set (PLY, PCD, glTF/GLB, OBJ) into a multi-level glTF point asset with\n"
          "the whole surfel hierarchy inside. OUTPUT's extension picks the format: .gltf (with a .bin\n"
          "beside it), .glb, or .ply (one PLY per level: NAME_lod0.ply ...).\n"
          "\n"
@@ -50,7 +50,8 @@ const char* bakeUsage() {
          "  --points           treat a mesh as a point set: its vertices only, normals and radii\n"
          "                     estimated as for a scan\n"
          "  --viewpoint X,Y,Z  sensor position of a single-view scan (e.g. 0,0,0 for a depth frame):\n"
-         "                     estimated normals face it instead of being propagated\n"
+         "                     estimated normals face it instead of being propagated; default: the\n"
+         "                     one an organized PCD file records, 'none' to propagate anyway\n"
          "  --normal-neighbors K\n"
          "                     points whose plane gives an estimated normal, 3..256; default 16,\n"
          "                     48 when a quarter of the 16-point neighborhoods are exactly flat\n"
@@ -241,6 +242,9 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
     } else if (name == "--texture") {
       if (value.empty()) return fail("--texture: empty path");
       a.texture = value;
+    } else if (name == "--viewpoint" && value == "none") {
+      a.config.surfelize.has_viewpoint = false;
+      a.config.surfelize.use_model_viewpoint = false;
     } else if (name == "--viewpoint") {
       double xyz[3];
       size_t start = 0;
@@ -252,7 +256,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
         if (!parseDouble(item, xyz[k]) || !(std::fabs(xyz[k]) <= 3.0e38)) break;
         start = comma + 1;
       }
-      if (k != 3) return fail("--viewpoint: expected three numbers X,Y,Z, got " + quoted(value));
+      if (k != 3) return fail("--viewpoint: expected three numbers X,Y,Z or 'none', got " + quoted(value));
       a.config.surfelize.has_viewpoint = true;
       for (int c = 0; c < 3; ++c) a.config.surfelize.viewpoint[c] = float(xyz[c]);
     } else if (name == "--normal-neighbors") {

@@ -47,7 +47,7 @@ void printUsage(FILE* f) {
                "  --no-images      skip the renders (no image PSNR/SSIM)\n"
                "  --texture PATH   texture for an OBJ without .mtl (as fas-bake)\n"
                "  --points         treat a mesh as its vertices only (as fas-bake --points)\n"
-               "  --viewpoint X,Y,Z  sensor position of a single-view scan (as fas-bake --viewpoint)\n"
+               "  --viewpoint X,Y,Z|none  sensor position of a single-view scan (as fas-bake --viewpoint)\n"
                "  --normal-neighbors K  neighbors of an estimated normal (as fas-bake --normal-neighbors)\n"
                "  --threads N      worker threads (default: all cores); results do not depend on it\n"
                "  --help           this text\n");
@@ -280,7 +280,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> positional;
   std::string report_dir, json_path, texture;
   bool points = false;
-  bool has_viewpoint = false;
+  bool has_viewpoint = false, use_model_viewpoint = true;
   float viewpoint[3] = {0.f, 0.f, 0.f};
   uint32_t normal_neighbors = fas::SurfelizeOptions{}.normal_neighbors;
   bool normal_neighbors_given = false;
@@ -315,9 +315,14 @@ int main(int argc, char** argv) {
     } else if (a == "--viewpoint") {
       const char* v = value("--viewpoint");
       char tail = 0;
+      if (std::strcmp(v, "none") == 0) {
+        has_viewpoint = false;
+        use_model_viewpoint = false;
+        continue;
+      }
       if (std::sscanf(v, "%f,%f,%f%c", &viewpoint[0], &viewpoint[1], &viewpoint[2], &tail) != 3 ||
           !std::isfinite(viewpoint[0]) || !std::isfinite(viewpoint[1]) || !std::isfinite(viewpoint[2])) {
-        std::fprintf(stderr, "fas-eval: --viewpoint must be three numbers X,Y,Z\n");
+        std::fprintf(stderr, "fas-eval: --viewpoint must be three numbers X,Y,Z or 'none'\n");
         return kExitUsage;
       }
       has_viewpoint = true;
@@ -372,6 +377,7 @@ int main(int argc, char** argv) {
   fas::SurfelizeOptions surfelize_options;
   surfelize_options.ignore_triangles = points;
   surfelize_options.has_viewpoint = has_viewpoint;
+  surfelize_options.use_model_viewpoint = use_model_viewpoint;
   surfelize_options.normal_neighbors = normal_neighbors;
   surfelize_options.widen_flat_normals = !normal_neighbors_given;
   for (int c = 0; c < 3; ++c) surfelize_options.viewpoint[c] = viewpoint[c];

@@ -36,6 +36,7 @@ Json surfelJson(const SurfelizeReport& s) {
   j["normals_exactly_planar"] = s.normals_exactly_planar;
   j["normal_neighbors"] = s.normal_neighbors;
   j["orientation_components"] = s.orientation_components;
+  j["viewpoint_from_model"] = s.viewpoint_from_model;
   j["radii_estimated"] = s.radii_estimated;
   j["radii_reestimated"] = s.radii_reestimated;
   j["color_source"] = s.color_source;
@@ -114,8 +115,10 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   o["normal_neighbors"] = c.surfelize.widen_flat_normals ? Json("auto") : Json(c.surfelize.normal_neighbors);
   if (c.surfelize.has_viewpoint)
     o["viewpoint"] = std::vector<double>{c.surfelize.viewpoint[0], c.surfelize.viewpoint[1], c.surfelize.viewpoint[2]};
+  else if (!c.surfelize.use_model_viewpoint)
+    o["viewpoint"] = "none";
   else
-    o["viewpoint"] = nullptr;
+    o["viewpoint"] = nullptr;  // the file's, if it records one (surfelize.viewpoint_from_model)
   o["threads"] = c.threads;
   o["compress"] = c.compress;
   o["error_tolerance_px"] = c.levels.error_tolerance_px;

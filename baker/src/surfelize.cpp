@@ -293,14 +293,24 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
       const bool all_free = normals_to_estimate == n;
       // The mask now marks the normals to keep: given ones seed the propagation.
       for (uint8_t& e : estimate_normal) e = uint8_t(e ^ 1u);
-      report.orientation_components = orientNormals(
-          out.normals.data(), out.positions.data(), n, neighbors.data(), row, nk,
-          all_free ? nullptr : estimate_normal.data(), options.has_viewpoint ? options.viewpoint : nullptr);
+      // An explicit viewpoint wins over the file's; use_model_viewpoint = false keeps propagation.
+      const bool from_model = !options.has_viewpoint && options.use_model_viewpoint && model.has_viewpoint;
+      const float* viewpoint = options.has_viewpoint ? options.viewpoint : from_model ? model.viewpoint : nullptr;
+      report.viewpoint_from_model = from_model;
+      report.orientation_components = orientNormals(out.normals.data(), out.positions.data(), n, neighbors.data(),
+                                                    row, nk, all_free ? nullptr : estimate_normal.data(), viewpoint);
       std::string note = given_normals ? std::to_string(normals_to_estimate) +
                                              " zero or invalid normals re-estimated"
                                        : std::string("normals estimated");
       note += " (PCA, k = " + std::to_string(nk) + ", oriented ";
-      if (options.has_viewpoint) note += "towards the viewpoint)";
+      if (from_model) {
+        char where[96];
+        std::snprintf(where, sizeof where, "towards the file's viewpoint %g, %g, %g)", double(viewpoint[0]),
+                      double(viewpoint[1]), double(viewpoint[2]));
+        note += where;
+      } else if (viewpoint) {
+        note += "towards the viewpoint)";
+      }
       else if (!all_free) note += "from the given normals)";
       else note += "outward, " + std::to_string(report.orientation_components) + " components)";
       report.notes.push_back(note);

@@ -1,4 +1,4 @@
-// readModel: one entry point for every input format. The reader is chosen by the file's magic
+// readModel: one entry point for every input format (PLY, PCD, glTF/GLB, OBJ). The reader is chosen by the file's magic
 // bytes first (a GLB or PLY with the wrong extension still reads), its extension second; the
 // file is read once and handed to the reader in memory.
 #include "fas/formats/model_reader.h"
@@ -9,6 +9,7 @@
 #include "fas/formats/gltf_reader.h"
 #include "fas/formats/io.h"
 #include "fas/formats/obj.h"
+#include "fas/formats/pcd.h"
 #include "fas/formats/ply.h"
 
 namespace fas {
@@ -29,6 +30,12 @@ const char* knownNonModel(const std::vector<uint8_t>& bytes) {
   return nullptr;
 }
 
+// PCL writes "# .PCD v0.7 - Point Cloud Data file format" first; the comment is optional, the
+// VERSION line (0.7) is not always there either (0.5 files start at FIELDS).
+bool looksLikePcd(const std::vector<uint8_t>& bytes) {
+  return startsWith(bytes, "# .PCD", 6) || startsWith(bytes, "VERSION", 7) || startsWith(bytes, "FIELDS", 6);
+}
+
 }  // namespace
 
 bool readModel(const std::string& path, const ReadOptions& options, InputModel& model,
@@ -47,21 +54,25 @@ bool readModel(const std::string& path, const ReadOptions& options, InputModel& 
   bool uses_texture_option = false;
   if (startsWith(bytes, "ply", 3)) {
     ok = readPlyFromMemory(bytes.data(), bytes.size(), path, model, report, error);
+  } else if (looksLikePcd(bytes)) {
+    ok = readPcdFromMemory(bytes.data(), bytes.size(), path, model, report, error);
   } else if (startsWith(bytes, "glTF", 4)) {
     ok = readGltfFromMemory(bytes.data(), bytes.size(), path, model, report, error);
   } else if (const char* what = knownNonModel(bytes)) {
-    error = path + ": this is " + what + ", not a 3D model (expected PLY, glTF/GLB or OBJ)";
+    error = path + ": this is " + what + ", not a 3D model (expected PLY, PCD, glTF/GLB or OBJ)";
     return false;
   } else if (ext == ".gltf" || ext == ".glb") {
     ok = readGltfFromMemory(bytes.data(), bytes.size(), path, model, report, error);
   } else if (ext == ".obj") {
     uses_texture_option = true;
     ok = readObjFromMemory(bytes.data(), bytes.size(), path, options.texture_path, model, report, error);
+  } else if (ext == ".pcd") {
+    ok = readPcdFromMemory(bytes.data(), bytes.size(), path, model, report, error);
   } else if (ext == ".ply") {
     error = path + ": not a PLY file (missing 'ply' magic line)";
     return false;
   } else {
-    error = path + ": unknown input format (expected .ply, .gltf, .glb or .obj)";
+    error = path + ": unknown input format (expected .ply, .pcd, .gltf, .glb or .obj)";
     return false;
   }
   if (!ok) {

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/data.h"
@@ -377,5 +378,54 @@ TEST_CASE("surfelize real models") {
     const double agree_mst = signAgreement(cloud, 8);
     CAPTURE(agree_mst, report.orientation_components);
     REQUIRE(agree_mst > 0.95);
+  }
+}
+
+TEST_CASE("surfelize orients towards the file's viewpoint unless the options say otherwise") {
+  // A tilted, slightly noisy plane of points, as a depth frame would give (no normals).
+  fas::InputModel model;
+  Rng rng(5);
+  for (int y = 0; y < 24; ++y)
+    for (int x = 0; x < 24; ++x)
+      model.positions.insert(model.positions.end(),
+                             {0.1f * float(x), 0.1f * float(y), 0.03f * float(x) + rng.uniform(-0.002f, 0.002f)});
+  fas::SurfelCloud cloud;
+  fas::SurfelizeReport report;
+  auto facing = [&](float side) {  // normals with sign(n.z) == side
+    size_t k = 0;
+    for (size_t i = 0; i < cloud.size(); ++i) k += (cloud.normals[3 * i + 2] * side > 0.f);
+    return k;
+  };
+  fas::surfelize(cloud, report, model, fas::SurfelizeOptions());
+  REQUIRE_FALSE(report.viewpoint_from_model);
+  const float propagated = cloud.normals[2] > 0.f ? 1.f : -1.f;
+  REQUIRE(facing(propagated) == cloud.size());
+  const std::vector<float> propagated_normals = cloud.normals;
+
+  // The file puts the sensor on the other side: every normal turns to it.
+  model.has_viewpoint = true;
+  model.viewpoint[0] = model.viewpoint[1] = 1.f;
+  model.viewpoint[2] = -5.f * propagated;
+  fas::surfelize(cloud, report, model, fas::SurfelizeOptions());
+  CHECK(report.viewpoint_from_model);
+  CHECK(facing(-propagated) == cloud.size());
+  CHECK(std::any_of(report.notes.begin(), report.notes.end(), [](const std::string& note) {
+    return note.find("oriented towards the file's viewpoint 1, 1, ") != std::string::npos;
+  }));
+
+  SECTION("use_model_viewpoint = false: propagation, as without one") {
+    fas::SurfelizeOptions options;
+    options.use_model_viewpoint = false;
+    fas::surfelize(cloud, report, model, options);
+    CHECK_FALSE(report.viewpoint_from_model);
+    CHECK(cloud.normals == propagated_normals);
+  }
+  SECTION("an explicit viewpoint wins over the file's") {
+    fas::SurfelizeOptions options;
+    options.has_viewpoint = true;
+    options.viewpoint[2] = 5.f * propagated;
+    fas::surfelize(cloud, report, model, options);
+    CHECK_FALSE(report.viewpoint_from_model);
+    CHECK(facing(propagated) == cloud.size());
   }
 }

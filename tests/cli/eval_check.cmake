@@ -51,3 +51,14 @@ execute_process(COMMAND "${FAS_EVAL}" "${DIR}/torus.ply" "${DIR}/torus.ply" RESU
 if(NOT rc EQUAL 2)
   message(FATAL_ERROR "a PLY given as the asset: exit ${rc}, expected 2")
 endif()
+# --viewpoint takes X,Y,Z or 'none' (propagation even where the file records a viewpoint).
+execute_process(COMMAND "${FAS_EVAL}" "${DIR}/torus.ply" "${DIR}/torus.gltf" --size 16 --no-images --viewpoint none
+                        --json "${DIR}/none.json" RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT EXISTS "${DIR}/none.json")
+  message(FATAL_ERROR "--viewpoint none: exit ${rc}, expected 0: ${err}")
+endif()
+execute_process(COMMAND "${FAS_EVAL}" "${DIR}/torus.ply" "${DIR}/torus.gltf" --viewpoint nowhere
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 1 OR NOT err MATCHES "X,Y,Z or 'none'")
+  message(FATAL_ERROR "--viewpoint nowhere: exit ${rc} (expected 1), message: ${err}")
+endif()

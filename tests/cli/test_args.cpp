@@ -36,6 +36,7 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE_FALSE(r.args.config.simplify.plane_of_disks);
     REQUIRE_FALSE(r.args.config.surfelize.ignore_triangles);
     REQUIRE_FALSE(r.args.config.surfelize.has_viewpoint);
+    REQUIRE(r.args.config.surfelize.use_model_viewpoint);  // a PCD depth frame's own
   }
   SECTION("every flag maps onto the config, with a value after a space or '='") {
     const auto r = parse({"--levels=3", "--alpha", "0.25", "--coverage-guard=0", "--size-guard", "6.5", "--guard-release=0.25", "--guard-release-below", "0.3", "--forced-merge-limit=120", "--forced-merge-above", "0", "--order", "random", "--seed", "18446744073709551615",
@@ -71,6 +72,12 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE(info.ok);
     REQUIRE(info.args.config.surfelize.ignore_triangles);
     REQUIRE(info.args.config.surfelize.has_viewpoint);
+    // 'none': propagation even where the file records a viewpoint; a later X,Y,Z still counts.
+    const auto none = parse({"--viewpoint", "none", "in.pcd", "out.glb"});
+    REQUIRE(none.ok);
+    REQUIRE_FALSE(none.args.config.surfelize.has_viewpoint);
+    REQUIRE_FALSE(none.args.config.surfelize.use_model_viewpoint);
+    REQUIRE(parse({"--viewpoint=none", "--viewpoint", "1,2,3", "in.pcd", "out.glb"}).args.config.surfelize.has_viewpoint);
   }
   SECTION("--ratios overrides --levels and must agree with it when both are given") {
     auto r = parse({"--ratios", "1,0.5,0.1", "a.ply", "b.glb"});
@@ -93,7 +100,7 @@ TEST_CASE("parseBakeArgs") {
              {"--alpha", "0x1p-2"}, {"--ratios", "1,,0.5"}, {"--ratios", "0.5,1"}, {"--ratios", "1,0"},
              {"--order", "cost"}, {"--plane-fit", "disk"}, {"--plane-fit", ""}, {"--viewpoint", "1,2"},
              {"--viewpoint", "1,2,3,4"}, {"--viewpoint", "1,,3"}, {"--viewpoint", "1,2,x"}, {"--viewpoint", "1,2,nan"},
-             {"--viewpoint", "1,2,1e39"}, {"--viewpoint", ""}, {"--seed", "-3"}, {"--seed", "18446744073709551616"}, {"--threads", "99999"}}) {
+             {"--viewpoint", "1,2,1e39"}, {"--viewpoint", ""}, {"--viewpoint", "None"}, {"--seed", "-3"}, {"--seed", "18446744073709551616"}, {"--threads", "99999"}}) {
       const auto r = parse({bad[0], bad[1], "a.ply", "b.glb"});
       INFO(bad[0] << " " << bad[1]);
       REQUIRE_FALSE(r.ok);

@@ -380,3 +380,24 @@ TEST_CASE("fas-bake --points --viewpoint and --plane-fit on the Bunny") {
     REQUIRE(j["options"]["plane_fit"] == "disks");
   }
 }
+
+TEST_CASE("fas-bake reads the office scan's PCD: its viewpoint orients the normals") {
+  FAS_REQUIRE_DATA("pcl_office1/office1.pcd");
+  const std::string office = fas::test::dataPath("pcl_office1/office1.pcd");
+  const fas::test::ScratchDir scratch("fas_test_cli");
+  const std::string& dir = scratch.path();
+  const Result info = runBake({"--info", office, "--json"}, dir);
+  INFO(info.err);
+  REQUIRE(info.code == 0);
+  const auto j = nlohmann::json::parse(info.out);
+  REQUIRE(j["input"]["format"] == "pcd-binary-compressed");
+  REQUIRE(j["input"]["vertices"] == 307200);
+  REQUIRE(j["surfelize"]["surfels"] == 254456);
+  REQUIRE(j["surfelize"]["viewpoint_from_model"] == true);
+  REQUIRE(j["surfelize"]["orientation_components"] == 0);  // no propagation
+  const Result none = runBake({"--info", office, "--json", "--viewpoint", "none"}, dir);
+  REQUIRE(none.code == 0);
+  const auto k = nlohmann::json::parse(none.out);
+  REQUIRE(k["surfelize"]["viewpoint_from_model"] == false);
+  REQUIRE(k["surfelize"]["orientation_components"].get<uint64_t>() > 0);
+}

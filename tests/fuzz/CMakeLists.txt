@@ -33,6 +33,7 @@ function(fas_add_fuzzer name)
 endfunction()
 
 fas_add_fuzzer(fuzz_ply SOURCES fuzz_ply.cpp LIBS fas::formats)
+fas_add_fuzzer(fuzz_pcd SOURCES fuzz_pcd.cpp LIBS fas::formats)
 fas_add_fuzzer(fuzz_gltf SOURCES fuzz_gltf.cpp LIBS fas::formats)
 fas_add_fuzzer(fuzz_obj SOURCES fuzz_obj.cpp LIBS fas::formats)
 fas_add_fuzzer(fuzz_hierarchy SOURCES fuzz_hierarchy.cpp LIBS fas::runtime fas::data)

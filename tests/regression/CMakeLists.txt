@@ -12,7 +12,7 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_hierarchy.cpp 
 if(TARGET fas-bake)
   # Re-run CMake when the list changes, so that a new file gets its test without a fresh build.
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS expected.txt)
-  file(STRINGS expected.txt lines REGEX "^[^# ]+ +(ply|gltf|obj) +error: ")
+  file(STRINGS expected.txt lines REGEX "^[^# ]+ +(ply|pcd|gltf|obj) +error: ")
   foreach(line IN LISTS lines)
     string(REGEX MATCH "^[^ ]+" file "${line}")
     add_test(NAME "cli hostile: ${file}"

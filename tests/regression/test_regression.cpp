@@ -17,6 +17,7 @@
 #include "fas/formats/gltf_reader.h"
 #include "fas/formats/io.h"
 #include "fas/formats/obj.h"
+#include "fas/formats/pcd.h"
 #include "fas/formats/ply.h"
 
 // The hierarchy fuzz target, compiled in with FAS_FUZZ_REPLAY (its checks throw): a .hier file
@@ -61,6 +62,7 @@ std::vector<Entry> readManifest() {
 bool readWith(const std::string& reader, const std::string& path, fas::InputModel& model, std::string& error) {
   fas::ReadReport report;
   if (reader == "ply") return fas::readPly(path, model, report, error);
+  if (reader == "pcd") return fas::readPcd(path, model, report, error);
   if (reader == "gltf") return fas::readGltf(path, model, report, error);
   if (reader == "obj") return fas::readObj(path, "", model, report, error);
   if (reader == "hierarchy") {

@@ -64,6 +64,9 @@ struct SurfelizeOptions {
   bool has_viewpoint = false;
   // [Units: model units] The sensor position for has_viewpoint.
   float viewpoint[3] = {0.f, 0.f, 0.f};
+  // [Limit: bool] Without has_viewpoint, orient towards the viewpoint the file recorded
+  // (InputModel::has_viewpoint: a PCD depth frame's sensor) when there is one.
+  bool use_model_viewpoint = true;
   // [Limit: bool] Treat a mesh as its vertices only (a point set); its normals/radii are then
   // estimated from the points.
   bool ignore_triangles = false;
@@ -90,6 +93,7 @@ struct SurfelizeReport {
   uint32_t normal_neighbors = 0;        // the k of the estimated normals (0: none estimated)
   uint64_t radii_reestimated = 0;     // given radii that were <= 0 / non-finite and re-estimated
   uint64_t orientation_components = 0;  // connected components the orientation propagated over
+  bool viewpoint_from_model = false;    // estimated normals faced the file's viewpoint (use_model_viewpoint)
   float bbox_min[3] = {0.f, 0.f, 0.f};
   float bbox_max[3] = {0.f, 0.f, 0.f};
   float radius_min = 0.f, radius_mean = 0.f, radius_max = 0.f;

@@ -37,6 +37,11 @@ struct InputModel {
   std::vector<Material> materials;           // may be empty: no material
   std::vector<Image> images;
 
+  // The sensor position of a single-view scan, when the file records one (a PCD depth frame's
+  // VIEWPOINT). surfelize() orients estimated normals towards it unless told otherwise.
+  bool has_viewpoint = false;
+  float viewpoint[3] = {0.f, 0.f, 0.f};  // model units
+
   size_t vertexCount() const { return positions.size() / 3; }
   size_t triangleCount() const { return triangles.size() / 3; }
   bool isMesh() const { return !triangles.empty(); }
@@ -44,7 +49,8 @@ struct InputModel {
 
 // What a reader saw, for `fas-bake --info` and the JSON report.
 struct ReadReport {
-  std::string format;          // "ply-ascii", "ply-binary-le", "ply-binary-be", "gltf", "glb", "obj"
+  std::string format;          // "ply-ascii", "ply-binary-le", "ply-binary-be", "pcd-ascii", "pcd-binary",
+                               // "pcd-binary-compressed", "gltf", "glb", "obj"
   uint64_t file_bytes = 0;
   uint64_t vertices = 0;       // as stored in the file
   uint64_t faces = 0;          // polygons or strips as stored in the file (before triangulation)

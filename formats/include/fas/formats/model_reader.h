@@ -1,5 +1,5 @@
 #pragma once
-// readModel: reads any supported input (PLY, glTF/GLB, OBJ) into an InputModel, choosing the
+// readModel: reads any supported input (PLY, PCD, glTF/GLB, OBJ) into an InputModel, choosing the
 // reader by the file's magic bytes first and its extension second.
 
 #include <string>
