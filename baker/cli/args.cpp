@@ -36,7 +36,8 @@ const char* bakeUsage() {
          "                     a merge across the coverage guard that nothing else is left to\n"
          "                     precede and that would bend a disk more than D degrees takes only\n"
          "                     the surfels most aligned with its owner, 0..180, 0 = whole\n"
-         "                     neighborhoods (default 90)\n"
+         "                     neighborhoods (default 90; the guard's 60 when such merges begin\n"
+         "                     above 20% of the input, as noisy scans make them)\n"
          "  --forced-merge-above R\n"
          "                     ... while more than R times the input's surfels are left, [0, 1)\n"
          "                     (default 0.01: the levels down to 1%; the forest's top stays wide)\n"
@@ -218,6 +219,7 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       if (!parseDouble(value, v) || v < 0.0 || v > 180.0)
         return fail("--forced-merge-limit: expected degrees from 0 (whole merges) to 180, got " + quoted(value));
       a.config.simplify.forced_merge_deg = float(v);
+      a.config.simplify.early_forced_above = 1.f;  // the limit asked for, early forced merges too
     } else if (name == "--forced-merge-above") {
       double v = 0;
       if (!parseDouble(value, v) || !(v >= 0.0 && v < 1.0))

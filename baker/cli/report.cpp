@@ -110,6 +110,7 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   o["guard_release_below"] = c.simplify.guard_release_below;
   o["forced_merge_deg"] = c.simplify.forced_merge_deg;
   o["forced_merge_above"] = c.simplify.forced_merge_above;
+  o["early_forced_above"] = c.simplify.early_forced_above;
   o["plane_fit"] = c.simplify.plane_of_disks ? "disks" : "centers";
   o["points"] = c.surfelize.ignore_triangles;
   o["normal_neighbors"] = c.surfelize.widen_flat_normals ? Json("auto") : Json(c.surfelize.normal_neighbors);
@@ -146,6 +147,8 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
   h["collapses"] = st.simplify.collapses;
   h["forced_merges"] = st.simplify.forced_merges;
   h["narrowed_merges"] = st.simplify.narrowed_merges;
+  h["first_forced_live"] = st.simplify.first_forced_live;
+  h["early_forced"] = st.simplify.early_forced;
   h["simplifier_peak_working_bytes"] = st.simplify.peak_working_bytes;
   j["hierarchy"] = h;
 

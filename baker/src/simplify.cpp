@@ -177,6 +177,7 @@ class Simplifier {
   double release_below_ = 0.0; // guard_release_below times the input count
   float forced_cone_ = 0.f;   // forced_merge_deg in radians, at least guard_cone_ (0: off)
   double forced_above_ = 0.0; // forced_merge_above times the input count
+  double early_above_ = 0.0;  // early_forced_above times the input count
   // Coverage-guard deferrals that guard_release may end, as a heap: the representative's
   // radius, smallest first (ties by node). An entry whose node is no longer deferred is
   // dropped; one whose node was deferred again since only ends that deferral early, and the
@@ -673,6 +674,7 @@ void Simplifier::run() {
                      ? std::max(guard_cone_, cfg_.forced_merge_deg * float(std::numbers::pi / 180.0))
                      : 0.f;
   forced_above_ = double(cfg_.forced_merge_above) * double(n0_);
+  early_above_ = double(cfg_.early_forced_above) * double(n0_);
   live_count_ = double(n0_);
   live_area_ = 0.0;
   for (size_t k = 0; k < input.size(); ++k) live_area_ += double(input.radii[k]) * input.radii[k];
@@ -825,7 +827,13 @@ void Simplifier::run() {
         if (has_rep) ++st_.zero_cost_remerges;
       }
       if (guard_ && (alive_[i] & kDeferred)) {
-        ++st_.forced_merges;
+        if (st_.forced_merges++ == 0) {
+          st_.first_forced_live = uint64_t(live_count_);
+          if (forced_cone_ > 0.f && live_count_ > early_above_) {
+            forced_cone_ = guard_cone_;  // noisy normals, not a shape: narrow to the guard's angle
+            st_.early_forced = true;
+          }
+        }
         if (forced_cone_ > 0.f && live_count_ > forced_above_ && narrowForced(i)) ++st_.narrowed_merges;
       }
       collapse(i);

@@ -250,6 +250,9 @@ TEST_CASE("simplify", "[simplify]") {
     held.guard_release = 0.f;
     released.guard_release = 1.f;
     released.guard_release_below = 1.f;  // from the first collapse
+    // The release alone: held, the cap's merges are forced while it is a fifth of the input,
+    // which would narrow them as early forced merges (tested on their own further down).
+    held.early_forced_above = released.early_forced_above = 1.f;
     SimplifyStats st_held, st_released;
     const SurfelHierarchy h_held = run(s, held, &st_held), h_released = run(s, released, &st_released);
     REQUIRE(st_held.guard_releases == 0);
@@ -462,6 +465,59 @@ TEST_CASE("simplify: the plane of the disks on a noisy scan", "[simplify]") {
   }
 }
 
+TEST_CASE("simplify: forced merges that begin early are narrowed to the guard's angle", "[simplify]") {
+  // A flat scan whose estimated normals scatter up to 75 degrees around the plane's (as a depth
+  // camera's do): merges cross the coverage guard long before the coarsest levels.
+  SurfelCloud noisy;
+  uint64_t state = 11;
+  auto uniform = [&] { return double(splitMix64(state) >> 11) * 0x1.0p-53; };
+  for (int j = 0; j < 48; ++j)
+    for (int i = 0; i < 48; ++i) {
+      const double tilt = 75.0 * 3.14159265358979323846 / 180.0 * uniform(), turn = 6.283185307179586 * uniform();
+      test::pushSurfel(noisy, float(i), float(j), 0.f, float(std::sin(tilt) * std::cos(turn)),
+                       float(std::sin(tilt) * std::sin(turn)), float(std::cos(tilt)), 0.8f);
+    }
+  SimplifyConfig def = cfgWith(CollapseOrder::Cost), never = def, at_guard = def;
+  REQUIRE(defaultSimplifyConfig().early_forced_above == 0.2f);
+  REQUIRE(def.forced_merge_deg == 90.f);
+  never.early_forced_above = 1.f;
+  at_guard.forced_merge_deg = 60.f;
+  at_guard.early_forced_above = 1.f;
+  SimplifyStats st_def, st_never;
+  const SurfelHierarchy h_def = run(noisy, def, &st_def), h_never = run(noisy, never, &st_never);
+  const SurfelHierarchy h_at_guard = run(noisy, at_guard);
+  CAPTURE(st_def.first_forced_live, st_def.forced_merges, st_never.forced_merges);
+  REQUIRE(st_def.early_forced);
+  REQUIRE_FALSE(st_never.early_forced);
+  REQUIRE(st_def.first_forced_live > noisy.size() / 5);
+  REQUIRE(st_never.first_forced_live == st_def.first_forced_live);  // the same sequence up to it
+  // From the first forced merge on, the limit is the guard's: the hierarchy of a 60 degree limit.
+  REQUIRE(bitIdentical(h_def, h_at_guard));
+  REQUIRE_FALSE(bitIdentical(h_def, h_never));
+  // It keeps the surface covered where the 90 degree limit lets disks turn away from their
+  // samples. Measured coverage, default / 90 degrees throughout: 0.905 / 0.843 at 20%, 0.890 /
+  // 0.817 at 10%, 0.866 / 0.814 at 5% (the first forced merge at 1,573 of 2,304 live).
+  MetricsOptions mo;
+  mo.threads = 1;
+  for (const double ratio : {0.2, 0.1, 0.05}) {
+    SurfelSetError e_def, e_never;
+    compareSurfelSets(e_def, noisy, levelCloud(h_def, ratio), mo);
+    compareSurfelSets(e_never, noisy, levelCloud(h_never, ratio), mo);
+    CAPTURE(ratio, e_def.coverage, e_never.coverage, e_def.geo_rms, e_never.geo_rms);
+    REQUIRE(e_def.coverage > e_never.coverage + 0.03);
+  }
+  // A clean shape's forced merges come at its coarsest levels: the cube's below 49 of 2,400
+  // surfels. Nothing changes there.
+  const SurfelCloud cube = test::makeCube(20, 1.f);
+  SimplifyStats st_cube;
+  const SurfelHierarchy h_cube = run(cube, def, &st_cube);
+  CAPTURE(st_cube.first_forced_live);
+  REQUIRE(st_cube.forced_merges > 0);
+  REQUIRE_FALSE(st_cube.early_forced);
+  REQUIRE(st_cube.first_forced_live < cube.size() / 20);
+  REQUIRE(bitIdentical(h_cube, run(cube, never)));
+}
+
 TEST_CASE("simplify: the size guard stops the disk runaway on real models", "[simplify][data]") {
   // Where the coverage guard has deferred the curved neighborhoods (the Duck: eyes, beak, tail)
   // or the cost sees little curvature (sven's torso at alpha 0.75), flat representatives were
@@ -594,5 +650,40 @@ TEST_CASE("simplify: narrowed forced merges keep Spot and the Duck covered down 
     REQUIRE(e_whole.coverage < 0.995);
     REQUIRE(e_narrow.coverage >= 0.995);
     if (is_spot) REQUIRE(e_narrow.geo_rms < 0.9 * e_whole.geo_rms);
+  }
+}
+
+TEST_CASE("simplify: early forced merges keep the office scan covered", "[simplify][data]") {
+  // The Kinect frame's estimated normals scatter so much that merges cross the coverage guard
+  // from about 40% of the input on. Narrowed to the guard's angle from there, its levels cover
+  // 98-99% of the surface; at 90 degrees 96-98% (docs/algorithm.md "Early forced merges").
+  FAS_REQUIRE_DATA("pcl_office1/office1.pcd");
+  InputModel model;
+  ReadReport read;
+  std::string error;
+  REQUIRE(readModel(test::dataPath("pcl_office1/office1.pcd"), ReadOptions(), model, read, error));
+  SurfelCloud cloud;
+  SurfelizeReport report;
+  surfelize(cloud, report, model, SurfelizeOptions());
+  REQUIRE(report.viewpoint_from_model);
+  SimplifyConfig def = cfgWith(CollapseOrder::Cost), never = def;
+  def.threads = never.threads = 0;
+  never.early_forced_above = 1.f;
+  SimplifyStats st_def, st_never;
+  const SurfelHierarchy h_def = run(cloud, def, &st_def), h_never = run(cloud, never, &st_never);
+  CAPTURE(st_def.first_forced_live, cloud.size());
+  REQUIRE(st_def.early_forced);
+  REQUIRE(st_def.first_forced_live > cloud.size() / 3);  // measured: 104,917 of 254,456
+  MetricsOptions mo;
+  mo.threads = 0;
+  for (const double ratio : {0.2, 0.01}) {
+    SurfelSetError e_def, e_never;
+    compareSurfelSets(e_def, cloud, levelCloud(h_def, ratio), mo);
+    compareSurfelSets(e_never, cloud, levelCloud(h_never, ratio), mo);
+    CAPTURE(ratio, e_def.coverage, e_never.coverage, e_def.geo_rms, e_never.geo_rms);
+    // Measured: coverage 0.9906 / 0.9769 at 20%, 0.9803 / 0.9716 at 1%; geo rms 17% and 24% lower.
+    REQUIRE(e_def.coverage >= (ratio == 0.2 ? 0.985 : 0.975));
+    REQUIRE(e_def.coverage > e_never.coverage + 0.005);
+    REQUIRE(e_def.geo_rms < 0.9 * e_never.geo_rms);
   }
 }

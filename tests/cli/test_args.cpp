@@ -32,6 +32,7 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE(r.args.config.simplify.guard_release_below == 0.1f);
     REQUIRE(r.args.config.simplify.forced_merge_deg == 90.f);
     REQUIRE(r.args.config.simplify.forced_merge_above == 0.01f);
+    REQUIRE(r.args.config.simplify.early_forced_above == 0.2f);
     REQUIRE_FALSE(r.args.config.compress);
     REQUIRE_FALSE(r.args.config.simplify.plane_of_disks);
     REQUIRE_FALSE(r.args.config.surfelize.ignore_triangles);
@@ -51,6 +52,8 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE(r.args.config.simplify.forced_merge_deg == 120.f);
     REQUIRE(r.args.config.simplify.forced_merge_above == 0.f);
     REQUIRE(parse({"--forced-merge-limit", "0", "a.ply", "b.glb"}).args.config.simplify.forced_merge_deg == 0.f);
+    // A limit asked for holds for early forced merges too.
+    REQUIRE(parse({"--forced-merge-limit", "90", "a.ply", "b.glb"}).args.config.simplify.early_forced_above == 1.f);
     REQUIRE(r.args.config.simplify.order == fas::CollapseOrder::Random);
     REQUIRE(r.args.config.simplify.seed == 18446744073709551615ull);
     REQUIRE(r.args.config.threads == 2);

@@ -256,6 +256,10 @@ TEST_CASE("fas-bake bakes real models") {
     REQUIRE(j["options"]["guard_release_below"] == Approx(0.1));
     REQUIRE(j["options"]["forced_merge_deg"] == 90.0);
     REQUIRE(j["options"]["forced_merge_above"] == Approx(0.01));
+    REQUIRE(j["options"]["early_forced_above"] == Approx(0.2));
+    REQUIRE(j["hierarchy"]["early_forced"] == false);  // sven's first forced merge: about 9% live
+    REQUIRE(j["hierarchy"]["first_forced_live"].get<uint64_t>() > 0);
+    REQUIRE(j["hierarchy"]["first_forced_live"].get<uint64_t>() < 45428 / 5);
     REQUIRE(j["options"]["plane_fit"] == "centers");
     REQUIRE(j["options"]["points"] == false);
     REQUIRE(j["options"]["viewpoint"].is_null());

@@ -97,6 +97,15 @@ struct SimplifyConfig {
   // forest above them keeps the whole merges' fan-out, which the runtime's small and budgeted
   // cuts walk (narrowed there, Igea's 10k cut took 1.5x as long). 0: down to the roots.
   float forced_merge_above = 0.01f;
+  // [Limit] [0, 1], a fraction of the input count; 1: never. Early forced merges (not in the
+  // paper; docs/algorithm.md "Early forced merges"): when the first forced merge comes while
+  // more surfels than this are live, what stops the guard is the normals' noise (a scan whose
+  // estimated normals scatter), not a shape run out of merges within it (a leg or an ear near
+  // the coarsest levels), and from then on forced merges are narrowed to the coverage guard's
+  // angle instead of forced_merge_deg. The office scan's levels cover 97.9-99.1% of its surface
+  // instead of 96.2-97.6%, with 3-17% less geometric error. On the other models the first
+  // forced merge comes below 10% (sven's at 9%, the meshes' below 4%): nothing changes there.
+  float early_forced_above = 0.2f;
   // [Limit] bool. true (default): representative color by Eq. 9; false: area-weighted mean.
   bool visibility_color = true;
   // [Limit] >= 0. Worker threads for the neighbor search and the initial costs; 0 = hardware
@@ -124,6 +133,8 @@ struct SimplifyStats {
                                        // ended, by guard_release
   uint64_t forced_merges = 0;          // deferred neighborhoods collapsed for want of another
   uint64_t narrowed_merges = 0;        // ... of which forced_merge_deg left members live
+  uint64_t first_forced_live = 0;      // live surfels at the first forced merge (0: none came)
+  bool early_forced = false;           // it came above early_forced_above: narrowed to the guard's angle
   uint64_t collapses_with_virtual = 0; // collapsed neighborhoods that still listed virtual members
   uint64_t removed_members = 0;        // live surfels replaced, over all collapses
   uint64_t virtual_rebuilds = 0;       // B_k rebuilt because all its members became virtual
