@@ -35,6 +35,7 @@ Json surfelJson(const SurfelizeReport& s) {
   j["normals_degenerate"] = s.normals_degenerate;
   j["normals_exactly_planar"] = s.normals_exactly_planar;
   j["normal_neighbors"] = s.normal_neighbors;
+  j["normal_neighbors_max"] = s.normal_neighbors_max;
   j["orientation_components"] = s.orientation_components;
   j["viewpoint_from_model"] = s.viewpoint_from_model;
   j["radii_estimated"] = s.radii_estimated;

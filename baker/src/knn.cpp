@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <functional>
 #include <thread>
 
 namespace fas {
@@ -171,28 +172,27 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
   return best.size;
 }
 
-uint32_t knnAll(std::vector<uint32_t>& out_neighbors, std::vector<float>* out_dist2,
-                const KdTree& tree, uint32_t k, uint32_t threads) {
+uint32_t knnEach(const KdTree& tree, uint32_t k, const uint8_t* select, uint32_t threads,
+                 const std::function<void(uint32_t, const uint32_t*, const float*)>& visit) {
   const size_t n = tree.size();
   const uint32_t row = n == 0 ? 0 : uint32_t(std::min<size_t>(k, n - 1));
-  out_neighbors.assign(n * row, kNoPoint);
-  if (out_dist2) out_dist2->assign(n * row, 0.f);
   if (row == 0) return 0;
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   threads = uint32_t(std::min<size_t>(threads, (n + 1023) / 1024));
   threads = std::max(1u, threads);
-  // Each worker takes a contiguous slice of the tree's leaf order (spatially coherent queries)
-  // and writes the rows of those points; rows are disjoint, so no synchronization is needed.
-  // Consecutive queries in leaf order are close: the previous point's k neighbors and the
-  // previous point itself, all within its k-th distance plus the step between the two, are k
-  // points other than this one within that radius of it (the triangle inequality). So that
-  // radius bounds the search from the start; it only prunes, the result is the same.
+  // Each worker takes a contiguous slice of the tree's leaf order (spatially coherent queries).
+  // Consecutive queries in leaf order are close: the previous query point's k neighbors and that
+  // point itself, all within its k-th distance plus the step between the two, are k points
+  // other than this one within that radius of it (the triangle inequality). So that radius
+  // bounds the search from the start; it only prunes, the result is the same.
   auto work = [&](size_t begin, size_t end) {
     float query[3], previous[3] = {0.f, 0.f, 0.f};
     float previous_kth = INFINITY;  // distance, not squared
-    std::vector<float> own_dist2(out_dist2 ? 0 : row);
+    std::vector<uint32_t> nbr(row);
+    std::vector<float> d2(row);
     for (size_t pos = begin; pos < end; ++pos) {
       const uint32_t i = tree.originalIndex(pos);
+      if (select && !select[i]) continue;
       tree.pointAt(query, pos);
       float within2 = INFINITY;
       if (previous_kth < INFINITY) {
@@ -202,12 +202,11 @@ uint32_t knnAll(std::vector<uint32_t>& out_neighbors, std::vector<float>* out_di
         const double radius = (double(previous_kth) + std::sqrt(dx * dx + dy * dy + dz * dz)) * (1.0 + 1e-5);
         within2 = float(radius * radius * (1.0 + 1e-5));
       }
-      uint32_t* nbr = &out_neighbors[size_t(i) * row];
-      float* d2 = out_dist2 ? &(*out_dist2)[size_t(i) * row] : own_dist2.data();
-      uint32_t found = tree.nearest(nbr, d2, query, row, i, within2);
-      if (found < row) found = tree.nearest(nbr, d2, query, row, i);  // not expected: the bound holds
+      uint32_t found = tree.nearest(nbr.data(), d2.data(), query, row, i, within2);
+      if (found < row) found = tree.nearest(nbr.data(), d2.data(), query, row, i);  // not expected: the bound holds
       assert(found == row);
       (void)found;
+      visit(i, nbr.data(), d2.data());
       previous_kth = std::sqrt(d2[row - 1]);
       for (int c = 0; c < 3; ++c) previous[c] = query[c];
     }
@@ -222,6 +221,19 @@ uint32_t knnAll(std::vector<uint32_t>& out_neighbors, std::vector<float>* out_di
     for (std::thread& th : pool) th.join();
   }
   return row;
+}
+
+uint32_t knnAll(std::vector<uint32_t>& out_neighbors, std::vector<float>* out_dist2,
+                const KdTree& tree, uint32_t k, uint32_t threads) {
+  const size_t n = tree.size();
+  const uint32_t row = n == 0 ? 0 : uint32_t(std::min<size_t>(k, n - 1));
+  out_neighbors.assign(n * row, kNoPoint);
+  if (out_dist2) out_dist2->assign(n * row, 0.f);
+  // Rows are disjoint, so the workers write them without synchronization.
+  return knnEach(tree, k, nullptr, threads, [&](uint32_t i, const uint32_t* nbr, const float* d2) {
+    std::copy(nbr, nbr + row, &out_neighbors[size_t(i) * row]);
+    if (out_dist2) std::copy(d2, d2 + row, &(*out_dist2)[size_t(i) * row]);
+  });
 }
 
 }  // namespace fas

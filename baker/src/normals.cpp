@@ -82,47 +82,71 @@ void flip(float* n) {
 
 }  // namespace
 
+namespace {
+
+enum class Pca { kPlane, kExactlyPlanar, kDegenerate };
+
+// The PCA normal of point i and its k neighbors `nbr` into out[3]; (0, 0, 1) when they span no
+// plane direction (all coincident).
+Pca pcaNormal(float out[3], const float* positions, size_t i, const uint32_t* nbr, uint32_t k) {
+  // Mean and covariance relative to p_i (subtracting it first keeps precision far from the origin).
+  const float* pi = positions + 3 * i;
+  double mean[3] = {0, 0, 0};
+  double cov[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  for (uint32_t j = 0; j < k; ++j) {
+    const float* pj = positions + 3 * size_t(nbr[j]);
+    const double d[3] = {double(pj[0]) - pi[0], double(pj[1]) - pi[1], double(pj[2]) - pi[2]};
+    for (int r = 0; r < 3; ++r) {
+      mean[r] += d[r];
+      for (int c = r; c < 3; ++c) cov[r][c] += d[r] * d[c];
+    }
+  }
+  const double m = double(k) + 1.0;  // the point itself contributes d = 0
+  for (int r = 0; r < 3; ++r) mean[r] /= m;
+  for (int r = 0; r < 3; ++r)
+    for (int c = r; c < 3; ++c) {
+      cov[r][c] = cov[r][c] / m - mean[r] * mean[c];
+      cov[c][r] = cov[r][c];
+    }
+  double n[3], ratio = 0.0;
+  if (k < 2 || !smallestEigenvector(n, ratio, cov)) {
+    out[0] = 0.f;
+    out[1] = 0.f;
+    out[2] = 1.f;
+    return Pca::kDegenerate;
+  }
+  for (int r = 0; r < 3; ++r) out[r] = float(n[r]);
+  return ratio <= kExactlyPlanar ? Pca::kExactlyPlanar : Pca::kPlane;
+}
+
+}  // namespace
+
 uint64_t estimateNormals(float* normals, const float* positions, size_t count,
                          const uint32_t* neighbors, uint32_t row, uint32_t k,
                          const uint8_t* estimate, uint64_t* exactly_planar) {
   assert(k <= row);
-  uint64_t degenerate = 0, planar = 0;
+  uint64_t degenerate = 0, flat = 0;
   for (size_t i = 0; i < count; ++i) {
     if (estimate && !estimate[i]) continue;
-    const uint32_t* nbr = neighbors + i * row;
-    // Mean and covariance relative to p_i (subtracting it first keeps precision far from the origin).
-    const float* pi = positions + 3 * i;
-    double mean[3] = {0, 0, 0};
-    double cov[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-    for (uint32_t j = 0; j < k; ++j) {
-      const float* pj = positions + 3 * size_t(nbr[j]);
-      const double d[3] = {double(pj[0]) - pi[0], double(pj[1]) - pi[1], double(pj[2]) - pi[2]};
-      for (int r = 0; r < 3; ++r) {
-        mean[r] += d[r];
-        for (int c = r; c < 3; ++c) cov[r][c] += d[r] * d[c];
-      }
-    }
-    const double m = double(k) + 1.0;  // the point itself contributes d = 0
-    for (int r = 0; r < 3; ++r) mean[r] /= m;
-    for (int r = 0; r < 3; ++r)
-      for (int c = r; c < 3; ++c) {
-        cov[r][c] = cov[r][c] / m - mean[r] * mean[c];
-        cov[c][r] = cov[r][c];
-      }
-    double n[3], ratio = 0.0;
-    float* out = normals + 3 * i;
-    if (k < 2 || !smallestEigenvector(n, ratio, cov)) {
-      out[0] = 0.f;
-      out[1] = 0.f;
-      out[2] = 1.f;
-      ++degenerate;
-      continue;
-    }
-    for (int r = 0; r < 3; ++r) out[r] = float(n[r]);
-    if (ratio <= kExactlyPlanar) ++planar;
+    const Pca r = pcaNormal(normals + 3 * i, positions, i, neighbors + i * row, k);
+    degenerate += r == Pca::kDegenerate;
+    flat += r == Pca::kExactlyPlanar;
   }
-  if (exactly_planar) *exactly_planar = planar;
+  if (exactly_planar) *exactly_planar = flat;
   return degenerate;
+}
+
+uint64_t reestimateNormals(float* normals, const float* positions, size_t count, const KdTree& tree, uint32_t k,
+                           uint8_t* redo, uint32_t threads) {
+  knnEach(tree, k, redo, threads, [&](uint32_t i, const uint32_t* nbr, const float*) {
+    float n[3];
+    const Pca r = pcaNormal(n, positions, i, nbr, std::min<uint32_t>(k, uint32_t(count - 1)));
+    if (r != Pca::kDegenerate) std::copy(n, n + 3, normals + 3 * size_t(i));  // else: keep the one it had
+    redo[i] = r == Pca::kExactlyPlanar;
+  });
+  uint64_t planar = 0;
+  for (size_t i = 0; i < count; ++i) planar += redo[i];
+  return planar;
 }
 
 uint64_t orientNormals(float* normals, const float* positions, size_t count,

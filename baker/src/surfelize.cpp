@@ -280,6 +280,26 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
                                " estimated normals (k = " + std::to_string(narrow) +
                                ") came from exactly flat neighborhoods, as quantized depth (a depth camera) gives: "
                                "estimated again with k = " + std::to_string(nk));
+        // Still a quarter or more flat (the office: 47% at k = 48): every estimated normal again,
+        // from 3 x as many neighbors (up to 256), queried one point at a time, so no wider table is
+        // kept; the orientation keeps the table's k. All of them, not only the flat ones: mixing
+        // neighborhood sizes cost the office's levels 0.7-1.5 dB, and its 1% level twice the
+        // geometric error (docs/surfelization.md "Quantized depth").
+        uint32_t widest = nk;
+        std::vector<uint8_t> redo;
+        while (4 * report.normals_exactly_planar >= normals_to_estimate && report.normals_exactly_planar >= 100 &&
+               widest < 256 && widest < n - 1) {
+          const uint64_t flat_now = report.normals_exactly_planar;
+          const uint32_t from = widest;
+          widest = std::min<uint32_t>({3 * widest, 256, uint32_t(n - 1)});
+          redo = estimate_normal;
+          report.normals_exactly_planar = reestimateNormals(out.normals.data(), out.positions.data(), n, tree, widest,
+                                                            redo.data(), options.threads);
+          report.notes.push_back(std::to_string(flat_now) + " of them still exactly flat at k = " +
+                                 std::to_string(from) + ": all estimated again with k = " + std::to_string(widest) +
+                                 " (" + std::to_string(report.normals_exactly_planar) + " flat)");
+        }
+        report.normal_neighbors_max = widest;
       } else if (mostly_flat) {
         report.notes.push_back(std::to_string(report.normals_exactly_planar) + " of " +
                                std::to_string(normals_to_estimate) + " estimated normals (k = " + std::to_string(nk) +
@@ -288,6 +308,7 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
                                "--normal-neighbors spans several steps");
       }
       report.normal_neighbors = nk;
+      report.normal_neighbors_max = std::max(report.normal_neighbors_max, nk);
       tree = KdTree();  // no more queries: free it before the orientation's scratch
       if (context) context->report("surfelize", 0.65f);
       const bool all_free = normals_to_estimate == n;
@@ -302,7 +323,7 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
       std::string note = given_normals ? std::to_string(normals_to_estimate) +
                                              " zero or invalid normals re-estimated"
                                        : std::string("normals estimated");
-      note += " (PCA, k = " + std::to_string(nk) + ", oriented ";
+      note += " (PCA, k = " + std::to_string(report.normal_neighbors_max) + ", oriented ";
       if (from_model) {
         char where[96];
         std::snprintf(where, sizeof where, "towards the file's viewpoint %g, %g, %g)", double(viewpoint[0]),
@@ -312,7 +333,8 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
         note += "towards the viewpoint)";
       }
       else if (!all_free) note += "from the given normals)";
-      else note += "outward, " + std::to_string(report.orientation_components) + " components)";
+      else note += "outward, " + std::to_string(report.orientation_components) + " components" +
+                   (nk != report.normal_neighbors_max ? " of the " + std::to_string(nk) + "-neighbor graph)" : std::string(")"));
       report.notes.push_back(note);
       if (report.normals_degenerate > 0)
         report.notes.push_back(std::to_string(report.normals_degenerate) +

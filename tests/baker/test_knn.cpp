@@ -70,6 +70,31 @@ TEST_CASE("knnAll") {
     REQUIRE(d2 == d4);
   }
 
+  SECTION("knnEach visits the selected points with knnAll's rows, for any thread count") {
+    const std::vector<float> p = randomPoints(3000, 10, false);
+    fas::KdTree tree;
+    tree.build(p.data(), 3000);
+    const uint32_t k = fas::knnAll(nbr, &d2, tree, 20, 1);
+    std::vector<uint8_t> select(3000);
+    for (size_t i = 0; i < 3000; ++i) select[i] = i % 3 == 1;
+    for (uint32_t threads : {1u, 3u}) {
+      std::vector<uint32_t> rows(nbr.size(), fas::kNoPoint);
+      std::vector<float> dists(nbr.size(), -1.f);
+      std::vector<uint8_t> visits(3000, 0);  // each i is visited by one worker only
+      REQUIRE(fas::knnEach(tree, 20, select.data(), threads, [&](uint32_t i, const uint32_t* r, const float* dd) {
+                ++visits[i];
+                std::copy(r, r + k, rows.begin() + size_t(i) * k);
+                std::copy(dd, dd + k, dists.begin() + size_t(i) * k);
+              }) == k);
+      for (size_t i = 0; i < 3000; ++i) {
+        REQUIRE(visits[i] == select[i]);
+        if (!select[i]) continue;
+        REQUIRE(std::equal(rows.begin() + i * k, rows.begin() + (i + 1) * k, nbr.begin() + i * k));
+        REQUIRE(std::equal(dists.begin() + i * k, dists.begin() + (i + 1) * k, d2.begin() + i * k));
+      }
+    }
+  }
+
   SECTION("fewer points than k gives every other point") {
     const std::vector<float> p = randomPoints(5, 10, false);
     fas::KdTree tree;

@@ -347,6 +347,26 @@ TEST_CASE("estimateNormals on quantized depth: exactly flat neighborhoods are co
   REQUIRE(planar64 < planar16 / 2);
   REQUIRE(error64 < 0.5 * error16);
 
+  SECTION("reestimateNormals gives, one point at a time, what a wider table gives") {
+    std::vector<float> from_table(p.size()), redone(p.size());
+    uint64_t planar = 0;
+    fas::estimateNormals(from_table.data(), p.data(), n, nbr.data(), row, 64, nullptr, &planar);
+    fas::estimateNormals(redone.data(), p.data(), n, nbr.data(), row, 16, nullptr);
+    std::vector<uint8_t> redo(n, 1);
+    redo[7] = 0;  // not asked for: keeps its 16-neighbor normal
+    const std::vector<float> kept(redone.begin() + 21, redone.begin() + 24);
+    REQUIRE(fas::reestimateNormals(redone.data(), p.data(), n, tree, 64, redo.data(), 2) == planar - (redo[7] ? 1 : 0));
+    for (size_t i = 0; i < n; ++i) {
+      if (i == 7) continue;
+      for (int c = 0; c < 3; ++c) REQUIRE(redone[3 * i + c] == from_table[3 * i + c]);
+    }
+    REQUIRE(std::vector<float>(redone.begin() + 21, redone.begin() + 24) == kept);
+    // The flags now mark the points still exactly planar at 64.
+    uint64_t flagged = 0;
+    for (uint8_t f : redo) flagged += f;
+    REQUIRE(flagged <= planar);
+  }
+
   SECTION("surfelize estimates them again from 48 neighbors, unless told a k") {
     fas::InputModel m;
     m.positions = p;
@@ -376,6 +396,41 @@ TEST_CASE("estimateNormals on quantized depth: exactly flat neighborhoods are co
     REQUIRE(meanError(widened) < 0.5 * meanError(kept));
     REQUIRE(widened.positions == kept.positions);
     REQUIRE(widened.radii == kept.radii);  // radii come from the first 8 neighbors either way
+  }
+
+  SECTION("steps wide enough to stay flat at 48: every normal again from 144") {
+    // A slope of 0.1: steps 15 columns wide, so 48 neighbors mostly lie on one step too.
+    fas::InputModel m;
+    for (size_t i = 0; i < n; ++i)
+      m.positions.insert(m.positions.end(), {p[3 * i], p[3 * i + 1], step * std::round(0.1f * p[3 * i] / step)});
+    fas::SurfelCloud c;
+    fas::SurfelizeReport r;
+    fas::surfelize(c, r, m, fas::SurfelizeOptions());
+    CAPTURE(r.notes);
+    REQUIRE(r.normal_neighbors == 48);  // the orientation's graph
+    REQUIRE(r.normal_neighbors_max == 144);
+    REQUIRE(4 * r.normals_exactly_planar < n);
+    const float gentle[3] = {-0.1f / std::sqrt(1.01f), 0.f, 1.f / std::sqrt(1.01f)};  // 5.7 degrees
+    auto interiorError = [&](const fas::SurfelCloud& cloud) {
+      double sum = 0.0;
+      size_t interior = 0;
+      for (size_t i = 0; i < n; ++i) {
+        if (p[3 * i] < 8.f || p[3 * i] > side - 9.f || p[3 * i + 1] < 8.f || p[3 * i + 1] > side - 9.f) continue;
+        sum += lineAngleDeg(&cloud.normals[3 * i], gentle);
+        ++interior;
+      }
+      return sum / double(interior);
+    };
+    fas::SurfelizeOptions once;
+    once.normal_neighbors = 48;
+    once.widen_flat_normals = false;
+    fas::SurfelCloud c48;
+    fas::SurfelizeReport r48;
+    fas::surfelize(c48, r48, m, once);
+    REQUIRE(4 * r48.normals_exactly_planar >= n);  // 48 was not enough
+    CAPTURE(interiorError(c), interiorError(c48));
+    REQUIRE(interiorError(c) < 0.7 * interiorError(c48));
+    REQUIRE(c.radii == c48.radii);
   }
 
   SECTION("a measured surface is never flat to float precision; a synthetic plane always is") {

@@ -655,8 +655,8 @@ TEST_CASE("simplify: narrowed forced merges keep Spot and the Duck covered down 
 
 TEST_CASE("simplify: early forced merges keep the office scan covered", "[simplify][data]") {
   // The Kinect frame's estimated normals scatter so much that merges cross the coverage guard
-  // from about 40% of the input on. Narrowed to the guard's angle from there, its levels cover
-  // 98-99% of the surface; at 90 degrees 96-98% (docs/algorithm.md "Early forced merges").
+  // from about a third of the input on. Narrowed to the guard's angle from there, its levels
+  // cover 99% of the surface; at 90 degrees 98% (docs/algorithm.md "Early forced merges").
   FAS_REQUIRE_DATA("pcl_office1/office1.pcd");
   InputModel model;
   ReadReport read;
@@ -673,7 +673,7 @@ TEST_CASE("simplify: early forced merges keep the office scan covered", "[simpli
   const SurfelHierarchy h_def = run(cloud, def, &st_def), h_never = run(cloud, never, &st_never);
   CAPTURE(st_def.first_forced_live, cloud.size());
   REQUIRE(st_def.early_forced);
-  REQUIRE(st_def.first_forced_live > cloud.size() / 3);  // measured: 104,917 of 254,456
+  REQUIRE(st_def.first_forced_live > cloud.size() / 4);  // measured: 84,082 of 254,456
   MetricsOptions mo;
   mo.threads = 0;
   for (const double ratio : {0.2, 0.01}) {
@@ -681,9 +681,9 @@ TEST_CASE("simplify: early forced merges keep the office scan covered", "[simpli
     compareSurfelSets(e_def, cloud, levelCloud(h_def, ratio), mo);
     compareSurfelSets(e_never, cloud, levelCloud(h_never, ratio), mo);
     CAPTURE(ratio, e_def.coverage, e_never.coverage, e_def.geo_rms, e_never.geo_rms);
-    // Measured: coverage 0.9906 / 0.9769 at 20%, 0.9803 / 0.9716 at 1%; geo rms 17% and 24% lower.
-    REQUIRE(e_def.coverage >= (ratio == 0.2 ? 0.985 : 0.975));
+    // Measured: coverage 0.9914 / 0.9822 at 20%, 0.9926 / 0.9841 at 1%; geo rms 9% and 5% lower.
+    REQUIRE(e_def.coverage >= 0.99);
     REQUIRE(e_def.coverage > e_never.coverage + 0.005);
-    REQUIRE(e_def.geo_rms < 0.9 * e_never.geo_rms);
+    REQUIRE(e_def.geo_rms < e_never.geo_rms);
   }
 }

@@ -362,15 +362,18 @@ TEST_CASE("surfelize real models") {
     }
     REQUIRE(away_from_sensor == 0);
     // Its depth steps leave most 16-point neighborhoods exactly flat (docs/surfelization.md
-    // "Quantized depth", 84%): the normals come from 48 neighbors, fewer of them flat.
+    // "Quantized depth", 84%), and 47% of the 48-point ones: the normals come from 144
+    // neighbors (16% flat), their orientation from the 48-neighbor graph.
     REQUIRE(report.normal_neighbors == 48);
-    REQUIRE(report.normals_exactly_planar < cloud.size() / 2);
+    REQUIRE(report.normal_neighbors_max == 144);
+    REQUIRE(report.normals_exactly_planar < cloud.size() / 4);
     fas::SurfelizeOptions narrow = options;
     narrow.widen_flat_normals = false;
     fas::SurfelCloud narrow_cloud;
     fas::SurfelizeReport narrow_report;
     fas::surfelize(narrow_cloud, narrow_report, model, narrow);
     REQUIRE(narrow_report.normal_neighbors == 16);
+    REQUIRE(narrow_report.normal_neighbors_max == 16);
     REQUIRE(narrow_report.normals_exactly_planar > cloud.size() * 8 / 10);
     REQUIRE(narrow_cloud.radii == cloud.radii);
     // Without the viewpoint the propagation alone must still be consistent.

@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <vector>
 
@@ -70,5 +71,13 @@ class KdTree {
 // the output is identical for every thread count.
 uint32_t knnAll(std::vector<uint32_t>& out_neighbors, std::vector<float>* out_dist2,
                 const KdTree& tree, uint32_t k, uint32_t threads = 0);
+
+// The same queries without a table: visit(i, neighbors, dist2) for every point i with
+// select[i] != 0 (select null: all), with its k_eff = min(k, count - 1) nearest other points as
+// knnAll's row i. Called from `threads` workers at once, for distinct i, in an order that
+// depends on the thread count; what visit writes must depend on i and its row alone. Returns
+// k_eff. Memory: k_eff indices and distances per worker.
+uint32_t knnEach(const KdTree& tree, uint32_t k, const uint8_t* select, uint32_t threads,
+                 const std::function<void(uint32_t, const uint32_t*, const float*)>& visit);
 
 }  // namespace fas

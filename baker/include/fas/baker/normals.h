@@ -22,6 +22,8 @@
 
 namespace fas {
 
+class KdTree;
+
 // PCA normals for the points with estimate[i] != 0 (estimate null: all). `neighbors` holds
 // `row` indices per point (knnAll layout), of which the first k (<= row) are used. Unit normals; a point whose neighborhood spans no
 // plane direction (all coincident) gets (0, 0, 1) and is counted in the return value.
@@ -33,6 +35,14 @@ inline constexpr double kExactlyPlanar = 1e-10;
 uint64_t estimateNormals(float* normals, const float* positions, size_t count,
                          const uint32_t* neighbors, uint32_t row, uint32_t k,
                          const uint8_t* estimate, uint64_t* exactly_planar = nullptr);
+
+// Estimates again, from their k nearest neighbors in `tree` (built on `positions`), the normals
+// of the points with redo[i] != 0, one point at a time (knnEach: no neighbor table). Afterwards
+// redo[i] is 1 where the new neighborhood is exactly planar too; returns how many are. A
+// neighborhood without a plane keeps the normal it had. The normals are left unoriented.
+// Identical for any `threads` (0 = hardware concurrency).
+uint64_t reestimateNormals(float* normals, const float* positions, size_t count, const KdTree& tree, uint32_t k,
+                           uint8_t* redo, uint32_t threads = 0);
 
 // Flips the free normals (fixed[i] == 0; fixed null: all free) for a consistent orientation,
 // as described above, over the graph of the first k of `row` neighbors per point. `viewpoint` null: propagation. Returns the number of spanning trees

@@ -103,7 +103,7 @@ struct SimplifyConfig {
   // estimated normals scatter), not a shape run out of merges within it (a leg or an ear near
   // the coarsest levels), and from then on forced merges are narrowed to the coverage guard's
   // angle instead of forced_merge_deg. The office scan's levels cover 97.9-99.1% of its surface
-  // instead of 96.2-97.6%, with 3-17% less geometric error. On the other models the first
+  // instead of 96.2-97.6%, with 3-17% less geometric error (normals from 48 neighbors). On the other models the first
   // forced merge comes below 10% (sven's at 9%, the meshes' below 4%): nothing changes there.
   float early_forced_above = 0.2f;
   // [Limit] bool. true (default): representative color by Eq. 9; false: area-weighted mean.

@@ -48,9 +48,10 @@ struct SurfelizeOptions {
   uint32_t normal_neighbors = 16;
   // [Limit: bool] When a quarter or more of the estimated normals come from neighborhoods that
   // are exactly flat (quantized depth: a depth camera's nearest points lie on one depth step,
-  // whose normal is the sensor's axis), estimate them again from 3 x normal_neighbors (at most
-  // 256). docs/surfelization.md "Quantized depth": the office scan's 20% level covers 97.6%
-  // of its surface instead of 91.8%. A point set that is really flat point for point (a
+  // whose normal is the sensor's axis), estimate them again from 3 x normal_neighbors, and
+  // again from 3 x as many while a quarter stay flat (at most 256; the office scan: 48, then
+  // 144). docs/surfelization.md "Quantized depth": the office scan's 20% level covers 97.6%
+  // of its surface instead of 91.8% at 48. A point set that is really flat point for point (a
   // synthetic plane) gets the same normals, but wider bands where two planes meet.
   bool widen_flat_normals = true;
   // [Limit: >= 1] [Units: points] k for spacing-based radii: r = radius_scale * distance to the
@@ -90,7 +91,10 @@ struct SurfelizeReport {
   uint64_t normals_degenerate = 0;    // estimated normals whose neighborhood had no plane (fallback)
   uint64_t normals_exactly_planar = 0;  // estimated normals whose k + 1 points lay in one plane
                                         // to float precision (see widen_flat_normals), at the k used
-  uint32_t normal_neighbors = 0;        // the k of the estimated normals (0: none estimated)
+  uint32_t normal_neighbors = 0;        // the k of the estimated normals and of their orientation
+                                        // (0: none estimated)
+  uint32_t normal_neighbors_max = 0;    // the k the estimated normals finally came from
+                                        // (widen_flat_normals: more than normal_neighbors)
   uint64_t radii_reestimated = 0;     // given radii that were <= 0 / non-finite and re-estimated
   uint64_t orientation_components = 0;  // connected components the orientation propagated over
   bool viewpoint_from_model = false;    // estimated normals faced the file's viewpoint (use_model_viewpoint)
