@@ -51,6 +51,9 @@ const ModelSpec kModels[] = {
     {"duck", "duck/Duck.glb", "", "textured glTF mesh, 4 surfels per triangle"},
     {"frag_115", "open3d_frag115/frag_115.ply", "", "RGB-D scan mesh with vertex colors, 4 surfels per triangle"},
     {"sven", "standardcyborg_sven/Expected.ply", "", "real surfel scan (positions, normals, radii, sRGB colors)"},
+    {"office1", "pcl_office1/office1.pcd", "",
+     "a Kinect depth frame (PCL's organized PCD, as published): points with sRGB colors; normals estimated and "
+     "turned to its viewpoint, radii from spacing"},
 };
 
 const double kRatios[] = {0.2, 0.1};
