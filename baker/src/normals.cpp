@@ -80,10 +80,6 @@ void flip(float* n) {
   n[2] = -n[2];
 }
 
-}  // namespace
-
-namespace {
-
 enum class Pca { kPlane, kExactlyPlanar, kDegenerate };
 
 // The PCA normal of point i and its k neighbors `nbr` into out[3]; (0, 0, 1) when they span no

@@ -331,10 +331,12 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
         note += where;
       } else if (viewpoint) {
         note += "towards the viewpoint)";
+      } else if (!all_free) {
+        note += "from the given normals)";
+      } else {
+        note += "outward, " + std::to_string(report.orientation_components) + " components" +
+                (nk != report.normal_neighbors_max ? " of the " + std::to_string(nk) + "-neighbor graph)" : ")");
       }
-      else if (!all_free) note += "from the given normals)";
-      else note += "outward, " + std::to_string(report.orientation_components) + " components" +
-                   (nk != report.normal_neighbors_max ? " of the " + std::to_string(nk) + "-neighbor graph)" : std::string(")"));
       report.notes.push_back(note);
       if (report.normals_degenerate > 0)
         report.notes.push_back(std::to_string(report.normals_degenerate) +
