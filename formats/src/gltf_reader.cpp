@@ -1352,15 +1352,9 @@ bool readGltfFromMemory(const uint8_t* data, size_t size, const std::string& nam
 
 bool readGltf(const std::string& path, InputModel& model, ReadReport& report, std::string& error) {
   std::vector<uint8_t> bytes;
-  if (!readFileBytes(path, bytes, error)) {
+  if (!readModelFileBytes(path, bytes, error)) {
     model = InputModel{};
     report = ReadReport{};
-    return false;
-  }
-  if (bytes.empty()) {
-    model = InputModel{};
-    report = ReadReport{};
-    error = path + ": file is empty (0 bytes)";
     return false;
   }
   return readGltfFromMemory(bytes.data(), bytes.size(), path, model, report, error);

@@ -43,6 +43,15 @@ bool readFileBytes(const std::string& path, std::vector<uint8_t>& out, std::stri
   return true;
 }
 
+bool readModelFileBytes(const std::string& path, std::vector<uint8_t>& out, std::string& error) {
+  if (!readFileBytes(path, out, error)) return false;
+  if (out.empty()) {
+    error = path + ": file is empty (0 bytes)";
+    return false;
+  }
+  return true;
+}
+
 static std::string temporaryName(const std::string& path) {
   static std::atomic<unsigned> counter{0};
   return path + ".tmp." + std::to_string(getpid()) + "." + std::to_string(counter++);

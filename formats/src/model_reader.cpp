@@ -43,11 +43,7 @@ bool readModel(const std::string& path, const ReadOptions& options, InputModel& 
   model = InputModel{};
   report = ReadReport{};
   std::vector<uint8_t> bytes;
-  if (!readFileBytes(path, bytes, error)) return false;
-  if (bytes.empty()) {
-    error = path + ": file is empty (0 bytes)";
-    return false;
-  }
+  if (!readModelFileBytes(path, bytes, error)) return false;
   const std::string ext = fileExtension(path);
 
   bool ok = false;

@@ -541,11 +541,7 @@ bool readPcd(const std::string& path, InputModel& model, ReadReport& report, std
   model = InputModel{};
   report = ReadReport{};
   std::vector<uint8_t> bytes;
-  if (!readFileBytes(path, bytes, error)) return false;
-  if (bytes.empty()) {
-    error = path + ": file is empty (0 bytes)";
-    return false;
-  }
+  if (!readModelFileBytes(path, bytes, error)) return false;
   report.file_bytes = bytes.size();
   return readPcdFromMemory(bytes.data(), bytes.size(), path, model, report, error, stats);
 }

@@ -9,7 +9,9 @@
 #include <vector>
 
 #include "common/data.h"
+#include "common/scratch_dir.h"
 #include "fas/data/color.h"
+#include "fas/formats/io.h"
 #include "fas/formats/model_reader.h"
 #include "fas/formats/pcd.h"
 #include "fas/formats/ply.h"
@@ -384,4 +386,23 @@ TEST_CASE("readPcdFromMemory ends cleanly on every truncation and on random dama
       check(damaged);
     }
   }
+}
+
+TEST_CASE("readPcd reads a file, and an empty or missing one is an error") {
+  const fas::test::ScratchDir dir("fas_test_pcd");
+  fas::InputModel model;
+  fas::ReadReport report;
+  std::string error;
+  const std::string empty = dir.file("empty.pcd");
+  REQUIRE(fas::writeFileAtomic(empty, "", 0, error));
+  REQUIRE_FALSE(fas::readPcd(empty, model, report, error));
+  CHECK(error == empty + ": file is empty (0 bytes)");
+  REQUIRE_FALSE(fas::readPcd(dir.file("none.pcd"), model, report, error));
+  CHECK(error.rfind(dir.file("none.pcd") + ": cannot open file", 0) == 0);
+  const std::string text = "FIELDS x y z\nPOINTS 1\nDATA ascii\n1 2 3\n";
+  const std::string one = dir.file("one.pcd");
+  REQUIRE(fas::writeFileAtomic(one, text.data(), text.size(), error));
+  REQUIRE(fas::readPcd(one, model, report, error));
+  CHECK(report.file_bytes == text.size());
+  CHECK(model.positions == std::vector<float>{1, 2, 3});
 }

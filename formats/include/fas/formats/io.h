@@ -13,6 +13,8 @@ namespace fas {
 // Reads a whole regular file. Fails with a message for a missing file, a directory, or an
 // unreadable one. An empty file is read as zero bytes (the caller decides if that is an error).
 bool readFileBytes(const std::string& path, std::vector<uint8_t>& out, std::string& error);
+// readFileBytes for a model file, where an empty file is an error: "<path>: file is empty (0 bytes)".
+bool readModelFileBytes(const std::string& path, std::vector<uint8_t>& out, std::string& error);
 
 // Where a streamed part of an output file goes: writes `size` bytes, false when that failed.
 using ByteWriter = std::function<bool(const void* data, size_t size)>;
