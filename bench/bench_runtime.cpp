@@ -66,6 +66,21 @@ struct CpuClock {
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
   }
+  // The thread clock is a system call in a VM (about 1.2 us here, more than a small cut takes),
+  // so its own cost is measured once (the least of many back-to-back readings) and taken off
+  // every interval. Taking off the least reading never reports less than the work took.
+  static double overhead() {
+    static const double least = [] {
+      double best = 1e30;
+      for (int i = 0; i < 2000; ++i) {
+        const double a = now();
+        best = std::min(best, now() - a);
+      }
+      return best;
+    }();
+    return least;
+  }
+  static double since(double start) { return std::max(now() - start - overhead(), 0.0); }
 };
 
 using fas::rt::CutOutput;
@@ -178,15 +193,21 @@ CutOutput runCut(Buffers& b, const HierarchyView& v, const ViewParams& p, bool e
   return o;
 }
 
-// Best (minimum) time over repetitions of `fn`, repeating until ~0.25 s or 200 runs.
+// Best (minimum) time of one call of `fn`, over samples until ~0.25 s or 200 samples. A
+// sample times as many calls in a row as take about 50 us (at least one) and divides: a
+// single small cut is too short for the thread clock to time alone.
 template <class Fn>
 double bestTime(Fn&& fn) {
+  double a = CpuClock::now();
+  fn();
+  const double first = CpuClock::since(a);
+  const int calls = int(std::clamp(std::ceil(50e-6 / std::max(first, 1e-9)), 1.0, 256.0));
   double best = 1e30, total = 0.0;
   for (int rep = 0; rep < 200 && (total < 0.25 || rep < 3); ++rep) {
-    const double a = CpuClock::now();
-    fn();
-    const double t = CpuClock::now() - a;
-    best = std::min(best, t);
+    a = CpuClock::now();
+    for (int c = 0; c < calls; ++c) fn();
+    const double t = CpuClock::since(a);
+    best = std::min(best, t / calls);
     total += t;
   }
   return best;
@@ -205,12 +226,14 @@ double baselineTime(Buffers& b, uint32_t count) {
   });
 }
 
-// The bytes of the cache lines of the node arrays that a cut without culling must read: the
-// error, child count and first child (4 B each) and the bounds (16 B) of every visited node,
-// i.e. the roots and the children of every refined node (refined: the ancestors of the
-// selected nodes), counted as whole 64-byte lines. A lower bound of what the kernels read
-// (they load whole vectors from each run's start).
-uint64_t touchedLineBytes(const HierarchyView& v, const CutOutput& cut) {
+// The cache lines of the node arrays that a cut without culling must read: the error, child
+// count and first child (4 B each) and the bounds (16 B) of every visited node, i.e. the roots
+// and the children of every refined node (refined: the ancestors of the selected nodes). A
+// lower bound of what the kernels read (they load whole vectors from each run's start).
+// `lines` gets one address per line in the order the kernels first read them: the visited
+// nodes in index order (level after level, the breadth-first layout), each node's lines of
+// the four arrays. Returns their bytes, as whole 64-byte lines.
+uint64_t touchedLines(const HierarchyView& v, const CutOutput& cut, std::vector<const char*>& lines) {
   std::vector<uint8_t> refined(v.node_count, 0), visited(v.node_count, 0);
   for (uint32_t r = 0; r < v.root_count; ++r) visited[r] = 1;
   for (uint32_t i = 0; i < cut.count; ++i)
@@ -218,14 +241,40 @@ uint64_t touchedLineBytes(const HierarchyView& v, const CutOutput& cut) {
   for (uint32_t n = 0; n < v.node_count; ++n)
     if (refined[n])
       for (uint32_t c = v.first_child[n]; c < v.first_child[n] + v.child_count[n]; ++c) visited[c] = 1;
-  uint64_t small_lines = 0, bound_lines = 0;  // lines of one 4-byte array, of the bounds
-  uint64_t last_small = ~uint64_t(0), last_bound = ~uint64_t(0);
+  const char* const arrays[4] = {reinterpret_cast<const char*>(v.error), reinterpret_cast<const char*>(v.child_count),
+                                 reinterpret_cast<const char*>(v.first_child), reinterpret_cast<const char*>(v.bounds)};
+  const size_t record[4] = {4, 4, 4, 16};
+  const char* last[4] = {nullptr, nullptr, nullptr, nullptr};
+  lines.clear();
   for (uint32_t n = 0; n < v.node_count; ++n) {
     if (!visited[n]) continue;
-    if (n / 16 != last_small) last_small = n / 16, ++small_lines;
-    if (n / 4 != last_bound) last_bound = n / 4, ++bound_lines;
+    for (int a = 0; a < 4; ++a) {
+      const char* line = reinterpret_cast<const char*>(reinterpret_cast<uintptr_t>(arrays[a] + record[a] * n) &
+                                                       ~uintptr_t(63));
+      if (line != last[a]) lines.push_back(line), last[a] = line;
+    }
   }
-  return 64 * (3 * small_lines + bound_lines);
+  return 64 * uint64_t(lines.size());
+}
+
+// Line floor: the best time of one 8-byte load from each of `lines`, in their order, with a
+// prefetch 64 lines ahead (of 0, 16, 64 and 256 here, 64 and 256 were the fastest, within 10%
+// of each other): what reading the cut's lines
+// in the cut's order costs before any work on them. Above the memory floor where the lines are
+// spread (short runs with gaps, four arrays).
+double lineTouchTime(const std::vector<const char*>& lines) {
+  volatile uint64_t sink = 0;
+  return bestTime([&] {
+    uint64_t sum = 0;
+    const size_t count = lines.size();
+    for (size_t i = 0; i < count; ++i) {
+      if (i + 64 < count) __builtin_prefetch(lines[i + 64]);
+      uint64_t word;
+      std::memcpy(&word, lines[i], sizeof word);
+      sum += word;
+    }
+    sink = sum;
+  });
 }
 
 // Memory floor: the best time of a sequential read of `bytes` (summing 64-bit words), from a
@@ -295,10 +344,13 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
     };
     row("from roots", bestTime([&] { runCut(b, v, p, false); }), n, ref.visited);
     {
-      const uint64_t line_bytes = touchedLineBytes(v, ref);
+      std::vector<const char*> lines;
+      const uint64_t line_bytes = touchedLines(v, ref, lines);
       row("memory floor", streamReadTime(line_bytes), n, ref.visited);
       std::printf("%-9s (a read of the %.1f MB of node-array lines the cut touches, %.1f B per selected surfel)\n", "",
                   double(line_bytes) / 1e6, double(line_bytes) / std::max(n, 1u));
+      row("line floor", lineTouchTime(lines), n, ref.visited);
+      std::printf("%-9s (one load from each of those lines, in the cut's order)\n", "");
     }
     if (fas::rt::selectKernel() == fas::rt::SelectKernel::Avx512) {  // the AVX2 kernel, for the ratio
       fas::rt::setSelectKernelLimit(fas::rt::SelectKernel::Avx2);
@@ -373,17 +425,17 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
           CutOutput warm = b.output(morph);
           const double w = CpuClock::now();
           fas::rt::selectCutCoherent(warm, b.state, v, path[0], b.scratch.data(), b.scratch.size());
-          t_first = std::min(t_first, CpuClock::now() - w);
+          t_first = std::min(t_first, CpuClock::since(w));
           first_count = warm.count;
           for (int f = 1; f < frames; ++f) {
             double a = CpuClock::now();
             const CutOutput ro = runCut(b, v, path[f], morph);
-            pass_roots += CpuClock::now() - a;
+            pass_roots += CpuClock::since(a);
             visited_roots += ro.visited;
             CutOutput co = b.output(morph);
             a = CpuClock::now();
             fas::rt::selectCutCoherent(co, b.state, v, path[f], b.scratch.data(), b.scratch.size());
-            pass_coherent += CpuClock::now() - a;
+            pass_coherent += CpuClock::since(a);
             visited_coherent += co.visited;
             selected += co.count;
             if (co.count != ro.count || co.threshold != ro.threshold) {
@@ -498,6 +550,8 @@ int main(int argc, char** argv) {
   }
   std::printf("bench_runtime: one thread, thread CPU time; best of repeated runs; ns/surfel = time / selected nodes;\n"
               "baseline = linear pass writing the same number of indices; ratio = ns/surfel / baseline.\n");
+  std::printf("thread clock: %.0f ns per reading, taken off every interval; small cuts are timed in batches\n",
+              CpuClock::overhead() * 1e9);
   const fas::rt::SelectKernel kernel = fas::rt::selectKernel();
   std::printf("from-roots cut kernel: %s\n", kernel == fas::rt::SelectKernel::Avx512 ? "AVX-512"
                                             : kernel == fas::rt::SelectKernel::Avx2 ? "AVX2" : "scalar");
