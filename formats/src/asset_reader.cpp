@@ -106,6 +106,18 @@ class Reader {
 
   bool loadBuffers();
   bool loadView(uint64_t index, Span& out, uint64_t& stride);
+  // An accessor's fields that readFloats and readUints both check; `type` is null when absent
+  // or not a string. `where` names the accessor in messages.
+  struct Accessor {
+    const Json* json = nullptr;
+    const Json* type = nullptr;
+    uint64_t view = 0, offset = 0, count = 0, ctype = 0;
+    std::string where;
+  };
+  bool readAccessor(uint64_t index, const char* what, Accessor& out);
+  // The accessor's bufferView, checked to hold `count` elements of `elem` bytes at `offset`
+  // (aligned to `align`) with its stride (0: tightly packed).
+  bool accessorElements(const Accessor& a, uint64_t elem, uint64_t align, Span& span, uint64_t& stride);
   // Reads accessor `index` as `comps` floats per element (normalized integers mapped to [-1, 1]
   // or [0, 1], non-normalized SHORT positions as integers for dequantization).
   bool readFloats(uint64_t index, uint32_t comps, uint64_t expected_count, std::vector<float>& out,
@@ -300,22 +312,44 @@ uint32_t typeComponents(const std::string& type) {
   return 0;
 }
 
-bool Reader::readFloats(uint64_t index, uint32_t comps, uint64_t expected_count, std::vector<float>& out,
-                        bool allow_quantized, bool* quantized, const char* what) {
+bool Reader::readAccessor(uint64_t index, const char* what, Accessor& out) {
   const Json* accessors = getArray(doc_, "accessors", true);
   if (!accessors) return false;
-  const std::string where = std::string(what) + " (accessor " + std::to_string(index) + ")";
-  if (index >= accessors->size()) return fail(where + ": accessor index out of range");
+  out.where = std::string(what) + " (accessor " + std::to_string(index) + ")";
+  if (index >= accessors->size()) return fail(out.where + ": accessor index out of range");
   const Json& a = (*accessors)[index];
-  if (!a.is_object()) return fail(where + " is not an object");
-  if (a.contains("sparse")) return fail(where + ": sparse accessors are not supported");
-  uint64_t view = 0, offset = 0, count = 0, ctype = 0;
-  if (!getUint(a, "bufferView", view, true) || !getUint(a, "byteOffset", offset, false) ||
-      !getUint(a, "count", count, true) || !getUint(a, "componentType", ctype, true))
+  if (!a.is_object()) return fail(out.where + " is not an object");
+  if (a.contains("sparse")) return fail(out.where + ": sparse accessors are not supported");
+  if (!getUint(a, "bufferView", out.view, true) || !getUint(a, "byteOffset", out.offset, false) ||
+      !getUint(a, "count", out.count, true) || !getUint(a, "componentType", out.ctype, true))
     return false;
+  out.json = &a;
   auto type = a.find("type");
-  if (type == a.end() || !type->is_string()) return fail(where + ": missing type");
-  if (typeComponents(type->get<std::string>()) != comps) return fail(where + ": unexpected type " + type->get<std::string>());
+  out.type = type != a.end() && type->is_string() ? &*type : nullptr;
+  return true;
+}
+
+bool Reader::accessorElements(const Accessor& a, uint64_t elem, uint64_t align, Span& span, uint64_t& stride) {
+  if (!loadView(a.view, span, stride)) return false;
+  if (stride == 0) stride = elem;
+  if (stride < elem) return fail(a.where + ": byteStride smaller than the element");
+  if (a.offset % align != 0) return fail(a.where + ": misaligned byteOffset");
+  if (a.count > 0 &&
+      (a.offset > span.size || span.size - a.offset < elem || (span.size - a.offset - elem) / stride < a.count - 1))
+    return fail(a.where + " lies outside its bufferView (truncated?)");
+  return true;
+}
+
+bool Reader::readFloats(uint64_t index, uint32_t comps, uint64_t expected_count, std::vector<float>& out,
+                        bool allow_quantized, bool* quantized, const char* what) {
+  Accessor acc;
+  if (!readAccessor(index, what, acc)) return false;
+  const std::string& where = acc.where;
+  const Json& a = *acc.json;
+  const uint64_t offset = acc.offset, count = acc.count, ctype = acc.ctype;
+  if (!acc.type) return fail(where + ": missing type");
+  if (typeComponents(acc.type->get<std::string>()) != comps)
+    return fail(where + ": unexpected type " + acc.type->get<std::string>());
   bool normalized = false;
   if (auto n = a.find("normalized"); n != a.end()) {
     if (!n->is_boolean()) return fail(where + ": normalized must be a boolean");
@@ -334,13 +368,7 @@ bool Reader::readFloats(uint64_t index, uint32_t comps, uint64_t expected_count,
   }
   Span span;
   uint64_t stride = 0;
-  if (!loadView(view, span, stride)) return false;
-  const uint64_t elem = uint64_t(cbytes) * comps;
-  if (stride == 0) stride = elem;
-  if (stride < elem) return fail(where + ": byteStride smaller than the element");
-  if (offset % cbytes != 0) return fail(where + ": misaligned byteOffset");
-  if (count > 0 && (offset > span.size || (span.size - offset - elem) / stride < count - 1 || span.size - offset < elem))
-    return fail(where + " lies outside its bufferView (truncated?)");
+  if (!accessorElements(acc, uint64_t(cbytes) * comps, cbytes, span, stride)) return false;
   out.resize(count * comps);
   for (uint64_t i = 0; i < count; ++i) {
     const uint8_t* p = span.data + offset + i * stride;
@@ -366,33 +394,18 @@ bool Reader::readFloats(uint64_t index, uint32_t comps, uint64_t expected_count,
 }
 
 bool Reader::readUints(uint64_t index, uint64_t expected_count, std::vector<uint32_t>& out, const char* what) {
-  const Json* accessors = getArray(doc_, "accessors", true);
-  if (!accessors) return false;
-  const std::string where = std::string(what) + " (accessor " + std::to_string(index) + ")";
-  if (index >= accessors->size()) return fail(where + ": accessor index out of range");
-  const Json& a = (*accessors)[index];
-  if (!a.is_object()) return fail(where + " is not an object");
-  if (a.contains("sparse")) return fail(where + ": sparse accessors are not supported");
-  uint64_t view = 0, offset = 0, count = 0, ctype = 0;
-  if (!getUint(a, "bufferView", view, true) || !getUint(a, "byteOffset", offset, false) ||
-      !getUint(a, "count", count, true) || !getUint(a, "componentType", ctype, true))
-    return false;
-  auto type = a.find("type");
-  if (type == a.end() || !type->is_string() || type->get<std::string>() != "SCALAR")
-    return fail(where + ": expected type SCALAR");
-  if (ctype != kUnsignedInt) return fail(where + ": expected componentType UNSIGNED_INT");
-  if (count != expected_count)
-    return fail(where + ": count " + std::to_string(count) + ", expected " + std::to_string(expected_count));
+  Accessor acc;
+  if (!readAccessor(index, what, acc)) return false;
+  const std::string& where = acc.where;
+  if (!acc.type || acc.type->get<std::string>() != "SCALAR") return fail(where + ": expected type SCALAR");
+  if (acc.ctype != kUnsignedInt) return fail(where + ": expected componentType UNSIGNED_INT");
+  if (acc.count != expected_count)
+    return fail(where + ": count " + std::to_string(acc.count) + ", expected " + std::to_string(expected_count));
   Span span;
   uint64_t stride = 0;
-  if (!loadView(view, span, stride)) return false;
-  if (stride == 0) stride = 4;
-  if (stride < 4) return fail(where + ": byteStride smaller than the element");
-  if (offset % 4 != 0) return fail(where + ": misaligned byteOffset");
-  if (count > 0 && (offset > span.size || span.size - offset < 4 || (span.size - offset - 4) / stride < count - 1))
-    return fail(where + " lies outside its bufferView (truncated?)");
-  out.resize(count);
-  for (uint64_t i = 0; i < count; ++i) out[i] = readU32(span.data + offset + i * stride);
+  if (!accessorElements(acc, 4, 4, span, stride)) return false;
+  out.resize(acc.count);
+  for (uint64_t i = 0; i < acc.count; ++i) out[i] = readU32(span.data + acc.offset + i * stride);
   return true;
 }
 

@@ -443,6 +443,9 @@ class Reader {
   void readAttribute(int index, const std::string& what, std::initializer_list<int> allowed_types,
                      std::vector<float>& out, int& components) const;
   void readIndices(int index, const std::string& what, std::vector<uint32_t>& out) const;
+  // The primitive's indices, each checked against its n vertices; 0 .. n-1 without an accessor.
+  void primitiveIndices(const tinygltf::Primitive& prim, const std::string& what, size_t n,
+                        std::vector<uint32_t>& out) const;
   void collectInstances(std::vector<Instance>& instances);
   MaterialInfo& materialInfo(int material);
   int32_t modelImage(int image, const std::string& what);
@@ -580,6 +583,20 @@ void Reader::readIndices(int index, const std::string& what, std::vector<uint32_
   out.assign(acc.count, 0u);
   if (!span.base) return;
   for (size_t i = 0; i < acc.count; ++i) out[i] = readIndexValue(span.base + i * span.stride, acc.componentType);
+}
+
+void Reader::primitiveIndices(const tinygltf::Primitive& prim, const std::string& what, size_t n,
+                              std::vector<uint32_t>& out) const {
+  if (prim.indices < 0) {
+    out.resize(n);
+    for (size_t k = 0; k < n; ++k) out[k] = uint32_t(k);
+    return;
+  }
+  readIndices(prim.indices, what + " indices", out);
+  for (size_t k = 0; k < out.size(); ++k)
+    if (out[k] >= n)
+      fail(what + ": index " + std::to_string(k) + " is " + std::to_string(out[k]) +
+           ", out of range (the primitive has " + std::to_string(n) + " vertices)");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -975,16 +992,7 @@ void Reader::readTriangles(const Instance& inst, int prim_index, bool want_norma
   }
 
   std::vector<uint32_t> indices;
-  if (prim.indices >= 0) {
-    readIndices(prim.indices, what + " indices", indices);
-    for (size_t k = 0; k < indices.size(); ++k)
-      if (indices[k] >= n)
-        fail(what + ": index " + std::to_string(k) + " is " + std::to_string(indices[k]) +
-             ", out of range (the primitive has " + std::to_string(n) + " vertices)");
-  } else {
-    indices.resize(n);
-    for (size_t k = 0; k < n; ++k) indices[k] = uint32_t(k);
-  }
+  primitiveIndices(prim, what, n, indices);
   const size_t m = indices.size();
   auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
     if (a == b || b == c || a == c) {
@@ -1049,16 +1057,7 @@ void Reader::readPoints(const Instance& inst, int prim_index, bool want_normals,
   }
   // Indexed points select (and may repeat) vertices; unindexed ones use every vertex.
   std::vector<uint32_t> order;
-  if (prim.indices >= 0) {
-    readIndices(prim.indices, what + " indices", order);
-    for (size_t k = 0; k < order.size(); ++k)
-      if (order[k] >= n)
-        fail(what + ": index " + std::to_string(k) + " is " + std::to_string(order[k]) +
-             ", out of range (the primitive has " + std::to_string(n) + " vertices)");
-  } else {
-    order.resize(n);
-    for (size_t k = 0; k < n; ++k) order[k] = uint32_t(k);
-  }
+  primitiveIndices(prim, what, n, order);
   if (model_.vertexCount() + order.size() > kMaxVertices) fail("more than 4 294 967 295 points");
   for (uint32_t k : order) {
     const double x = positions[3 * k], y = positions[3 * k + 1], z = positions[3 * k + 2];
