@@ -96,15 +96,43 @@ float combineCost(const CostTerms& t, float alpha, CostVariant variant, bool has
   return static_cast<float>(double(t.a) * (t.e + kRadiusRegularityFloor) * (mix + kVariationFloor));
 }
 
-// Exact diameter of a 3D point set.
+// Exact diameter of a 3D point set, by branch and bound over a lazily split kd tree:
 // 1. A lower bound D from the extreme points along 13 directions (axes, face and body
 //    diagonals): the largest distance among those 26 points, which are real input points.
-// 2. Bucket the points into a 16^3 grid over their bounding box. For every pair of non-empty
-//    cells, the largest distance between the two cell boxes bounds every point pair across
-//    them. Pairs are visited in decreasing bound order and all their point pairs are measured,
-//    until the bound drops to D or below: no unvisited pair can beat D, so D is exact.
-// Colors cluster, so in practice few cell pairs survive step 2; cost O(n + cells^2 log).
-float pointSetDiameter(const float* points, size_t count) {
+// 2. Pairs of tree nodes are visited in decreasing order of the largest distance between their
+//    boxes, which bounds every point pair across them. A pair whose bound is at most D is
+//    dropped; otherwise its larger node is split in two at the middle of its longest side
+//    (only then: the nodes far from the extremes are never split) and the child pairs are
+//    queued, until both are leaves, whose point pairs are measured. When the largest bound
+//    left is at most D, no unvisited pair can beat D, so D is exact.
+// A node whose points are all equal is one point: 8-bit colors repeat (a 10M-point colored
+// point set with a few hundred distinct colors). The previous method, a fixed 16^3 grid of
+// cells measured pair by pair across the farthest cells, did not finish on that set (8.4e11
+// pairs; now 0.66 s and one pair beyond the extremes' bound).
+namespace {
+
+struct DiameterNode {
+  uint32_t begin = 0, end = 0;  // its points: order[begin, end)
+  float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  int32_t child = -1;  // the first of its two children, once split
+  bool one_point = false;  // all its points are equal
+};
+
+struct NodePair {
+  double bound2;
+  uint32_t a, b;
+  bool operator<(const NodePair& o) const {  // the largest bound first, then the lowest nodes
+    if (bound2 != o.bound2) return bound2 < o.bound2;
+    return a != o.a ? a > o.a : b > o.b;
+  }
+};
+
+constexpr uint32_t kDiameterLeaf = 8;
+
+}  // namespace
+
+float pointSetDiameter(const float* points, size_t count, uint64_t* measured_pairs) {
+  if (measured_pairs) *measured_pairs = 0;
   if (count < 2) return 0.f;
   auto dist2 = [&](size_t a, size_t b) {
     double s = 0.0;
@@ -134,61 +162,98 @@ float pointSetDiameter(const float* points, size_t count) {
   for (int a = 0; a < 26; ++a)
     for (int b = a + 1; b < 26; ++b) best2 = std::max(best2, dist2(ext[a], ext[b]));
 
-  double bmin[3] = {INFINITY, INFINITY, INFINITY}, bmax[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (size_t i = 0; i < count; ++i)
+  uint64_t measured = 0;
+  std::vector<uint32_t> order(count);
+  for (size_t i = 0; i < count; ++i) order[i] = static_cast<uint32_t>(i);
+  std::vector<DiameterNode> nodes;
+  auto makeNode = [&](uint32_t begin, uint32_t end) {
+    DiameterNode n;
+    n.begin = begin, n.end = end;
+    const float* p0 = points + 3 * size_t(order[begin]);
+    for (int k = 0; k < 3; ++k) n.lo[k] = n.hi[k] = p0[k];
+    for (uint32_t u = begin + 1; u < end; ++u) {
+      const float* p = points + 3 * size_t(order[u]);
+      for (int k = 0; k < 3; ++k) n.lo[k] = std::min(n.lo[k], p[k]), n.hi[k] = std::max(n.hi[k], p[k]);
+    }
+    n.one_point = n.lo[0] == n.hi[0] && n.lo[1] == n.hi[1] && n.lo[2] == n.hi[2];
+    nodes.push_back(n);
+  };
+  auto splittable = [&](uint32_t i) { return !nodes[i].one_point && nodes[i].end - nodes[i].begin > kDiameterLeaf; };
+  // Splits node i (not one point, so its longest side is positive) into two non-empty halves.
+  auto split = [&](uint32_t i) {
+    if (nodes[i].child >= 0) return;
+    const DiameterNode n = nodes[i];
+    int axis = 0;
+    for (int k = 1; k < 3; ++k)
+      if (double(n.hi[k]) - n.lo[k] > double(n.hi[axis]) - n.lo[axis]) axis = k;
+    const double mid = 0.5 * (double(n.lo[axis]) + double(n.hi[axis]));
+    uint32_t* const first = order.data() + n.begin;
+    uint32_t* const last = order.data() + n.end;
+    uint32_t* cut = std::partition(first, last, [&](uint32_t j) { return double(points[3 * size_t(j) + axis]) < mid; });
+    // mid rounded onto an end of the side: split off the points at the low end instead.
+    if (cut == first || cut == last)
+      cut = std::partition(first, last, [&](uint32_t j) { return points[3 * size_t(j) + axis] <= n.lo[axis]; });
+    const uint32_t at = n.begin + static_cast<uint32_t>(cut - first);
+    nodes[i].child = static_cast<int32_t>(nodes.size());
+    makeNode(n.begin, at);
+    makeNode(at, n.end);
+  };
+  auto bound2 = [&](uint32_t a, uint32_t b) {
+    double s = 0.0;
     for (int k = 0; k < 3; ++k) {
-      bmin[k] = std::min(bmin[k], double(points[3 * i + k]));
-      bmax[k] = std::max(bmax[k], double(points[3 * i + k]));
+      const double d = std::max(double(nodes[a].hi[k]) - nodes[b].lo[k], double(nodes[b].hi[k]) - nodes[a].lo[k]);
+      s += d * d;
     }
-  constexpr int G = 16;
-  double cell[3];
-  for (int k = 0; k < 3; ++k) cell[k] = std::max((bmax[k] - bmin[k]) / G, 1e-30);
-  auto cellOf = [&](size_t i) {
-    int c[3];
-    for (int k = 0; k < 3; ++k)
-      c[k] = std::min(G - 1, std::max(0, int((double(points[3 * i + k]) - bmin[k]) / cell[k])));
-    return (c[2] * G + c[1]) * G + c[0];
+    return s * (1.0 + 1e-9);  // margin for the rounding of the points' own sums
   };
-  // Counting sort of the points by cell.
-  std::vector<uint32_t> start(G * G * G + 1, 0), order(count);
-  for (size_t i = 0; i < count; ++i) ++start[cellOf(i) + 1];
-  for (int c = 0; c < G * G * G; ++c) start[c + 1] += start[c];
-  {
-    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
-    for (size_t i = 0; i < count; ++i) order[fill[cellOf(i)]++] = static_cast<uint32_t>(i);
-  }
-  std::vector<int> occupied;
-  for (int c = 0; c < G * G * G; ++c)
-    if (start[c + 1] > start[c]) occupied.push_back(c);
-  struct CellPair {
-    double bound2;
-    int a, b;
+
+  makeNode(0, static_cast<uint32_t>(count));
+  std::vector<NodePair> heap;
+  auto push = [&](uint32_t a, uint32_t b) {
+    const double s = bound2(a, b);
+    if (s > best2) {
+      heap.push_back({s, a, b});
+      std::push_heap(heap.begin(), heap.end());
+    }
   };
-  std::vector<CellPair> pairs;
-  for (size_t x = 0; x < occupied.size(); ++x)
-    for (size_t y = x; y < occupied.size(); ++y) {
-      const int a = occupied[x], b = occupied[y];
-      const int ac[3] = {a % G, (a / G) % G, a / (G * G)}, bc[3] = {b % G, (b / G) % G, b / (G * G)};
+  push(0, 0);
+  while (!heap.empty() && heap.front().bound2 > best2) {
+    std::pop_heap(heap.begin(), heap.end());
+    const NodePair top = heap.back();
+    heap.pop_back();
+    const uint32_t a = top.a, b = top.b;
+    const bool sa = splittable(a), sb = splittable(b);
+    if (!sa && !sb) {
+      // Two leaves (or one leaf with itself): measure their pairs, one point per equal node.
+      const uint32_t a_end = nodes[a].one_point ? nodes[a].begin + 1 : nodes[a].end;
+      const uint32_t b_end = nodes[b].one_point ? nodes[b].begin + 1 : nodes[b].end;
+      for (uint32_t u = nodes[a].begin; u < a_end; ++u)
+        for (uint32_t v = (a == b ? u + 1 : nodes[b].begin); v < b_end; ++v) {
+          best2 = std::max(best2, dist2(order[u], order[v]));
+          ++measured;
+        }
+      continue;
+    }
+    if (a == b) {
+      split(a);
+      const uint32_t c = static_cast<uint32_t>(nodes[a].child);
+      push(c, c), push(c, c + 1), push(c + 1, c + 1);
+      continue;
+    }
+    // Split the node with the longer box diagonal (of those that can be split).
+    auto diag2 = [&](uint32_t i) {
       double s = 0.0;
-      for (int k = 0; k < 3; ++k) {
-        const double lo = std::min(ac[k], bc[k]), hi = std::max(ac[k], bc[k]) + 1;
-        const double d = (hi - lo) * cell[k];
-        s += d * d;
-      }
-      // Inflate slightly: the cell boxes are computed in double and points were clamped.
-      s *= 1.0 + 1e-9;
-      if (s > best2) pairs.push_back({s, a, b});
-    }
-  std::sort(pairs.begin(), pairs.end(), [](const CellPair& p, const CellPair& q) {
-    if (p.bound2 != q.bound2) return p.bound2 > q.bound2;
-    return p.a != q.a ? p.a < q.a : p.b < q.b;
-  });
-  for (const CellPair& cp : pairs) {
-    if (cp.bound2 <= best2) break;
-    for (uint32_t u = start[cp.a]; u < start[cp.a + 1]; ++u)
-      for (uint32_t v = (cp.a == cp.b ? u + 1 : start[cp.b]); v < start[cp.b + 1]; ++v)
-        best2 = std::max(best2, dist2(order[u], order[v]));
+      for (int k = 0; k < 3; ++k) s += (double(nodes[i].hi[k]) - nodes[i].lo[k]) * (double(nodes[i].hi[k]) - nodes[i].lo[k]);
+      return s;
+    };
+    const bool split_a = sa && (!sb || diag2(a) >= diag2(b));
+    const uint32_t s_node = split_a ? a : b, other = split_a ? b : a;
+    split(s_node);
+    const uint32_t c = static_cast<uint32_t>(nodes[s_node].child);
+    push(std::min(c, other), std::max(c, other));
+    push(std::min(c + 1, other), std::max(c + 1, other));
   }
+  if (measured_pairs) *measured_pairs = measured;
   return static_cast<float>(std::sqrt(best2));
 }
 

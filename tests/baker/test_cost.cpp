@@ -1,6 +1,9 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include "common/synthetic.h"
 #include "fas/baker/cost.h"
@@ -160,6 +163,56 @@ TEST_CASE("pointSetDiameter", "[cost]") {
       }
       REQUIRE(pointSetDiameter(p.data(), p.size() / 3) == brute(p));
     }
+  }
+  SECTION("equals brute force where values repeat, lie on a line, or span many magnitudes") {
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+      test::Rng rng(seed);
+      std::vector<float> p;
+      for (int i = 0; i < 3000; ++i) {
+        const int kind = int(seed);
+        if (kind == 1) {  // 8-bit colors: few distinct values, each many times
+          const auto q = [&](float v) { return std::round(v * 255.f) / 255.f; };
+          p.insert(p.end(), {q(0.1f * float(rng.next() % 3)), q(rng.uniform(0.4f, 0.45f)), q(0.9f)});
+        } else if (kind == 2) {  // two values only
+          const float v = (rng.next() % 2) ? 1.f : 0.f;
+          p.insert(p.end(), {v, 0.5f * v, 0.25f});
+        } else if (kind == 3) {  // on a line
+          const float t = rng.uniform(-1.f, 1.f);
+          p.insert(p.end(), {0.3f * t, 0.6f * t, -0.2f * t});
+        } else {  // magnitudes from 1e-30 to 1e30: the middle of a side rounds onto its end
+          const float m = std::pow(10.f, rng.uniform(-30.f, 30.f));
+          p.insert(p.end(), {(rng.next() % 2 ? m : -m) * 1e-10f, m * 1e-10f, float(rng.next() % 5)});
+        }
+      }
+      REQUIRE(pointSetDiameter(p.data(), p.size() / 3) == brute(p));
+    }
+  }
+  SECTION("measures few pairs on a large 8-bit color set") {
+    // 400,000 points with a few hundred distinct 8-bit colors in two clusters at the ends of
+    // the range: the fixed 16^3 cell grid this replaced measured every pair across its
+    // farthest cells, 3.7 * 10^8 here. The tree treats a node of equal points as one.
+    test::Rng rng(7);
+    std::vector<float> p;
+    for (int i = 0; i < 400000; ++i) {
+      const bool a = rng.next() % 2;
+      const auto q = [&](float v) { return std::round(v * 255.f) / 255.f; };
+      p.insert(p.end(), {q(a ? rng.uniform(0.f, 0.05f) : rng.uniform(0.95f, 1.f)), q(rng.uniform(0.4f, 0.5f)),
+                         q(a ? 0.9f : 0.1f)});
+    }
+    uint64_t measured = 0;
+    const float d = pointSetDiameter(p.data(), p.size() / 3, &measured);
+    // The exact answer from the distinct values alone.
+    std::vector<float> distinct;
+    {
+      std::vector<std::array<float, 3>> v;
+      for (size_t i = 0; i < p.size(); i += 3) v.push_back({p[i], p[i + 1], p[i + 2]});
+      std::sort(v.begin(), v.end());
+      v.erase(std::unique(v.begin(), v.end()), v.end());
+      for (const auto& x : v) distinct.insert(distinct.end(), x.begin(), x.end());
+    }
+    REQUIRE(distinct.size() / 3 < 2000);
+    REQUIRE(d == brute(distinct));
+    REQUIRE(measured < 100000);
   }
   SECTION("is zero for one point and for equal points") {
     const float one[3] = {0.1f, 0.2f, 0.3f};

@@ -65,8 +65,9 @@ CostTerms costTerms(const MemberView& b, float color_normalizer);
 float combineCost(const CostTerms& t, float alpha, CostVariant variant, bool has_color);
 
 // The normalizer of Eq. 5: the largest distance between any two of `count` 3D points (the
-// diameter of the color set), computed exactly (see cost.cpp for the method).
-float pointSetDiameter(const float* points, size_t count);
+// diameter of the color set), computed exactly (see cost.cpp for the method). `measured_pairs`
+// (optional) gets how many point pairs were measured: the work beyond the O(n log n) tree.
+float pointSetDiameter(const float* points, size_t count, uint64_t* measured_pairs = nullptr);
 
 // Linear RGB -> OKLab (Ottosson 2020). 3 floats in, 3 floats out.
 void linearRgbToOklab(float out_lab[3], const float rgb[3]);
