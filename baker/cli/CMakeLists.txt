@@ -7,9 +7,9 @@ target_compile_features(fas-eval PRIVATE cxx_std_20)
 fas_set_warnings(fas-eval)
 install(TARGETS fas-eval)
 
-# The fas-bake argument parser and report formatting (no IO), shared by fas-bake, its tests and
-# the fuzz_args fuzzer.
-add_library(fas_bake_cli STATIC args.cpp report.cpp)
+# The fas-bake argument parser, progress lines and report formatting (no file IO), shared by
+# fas-bake, its tests and the fuzz_args fuzzer.
+add_library(fas_bake_cli STATIC args.cpp progress.cpp report.cpp)
 target_include_directories(fas_bake_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fas_bake_cli PUBLIC fas::baker fas::formats)
 target_compile_features(fas_bake_cli PUBLIC cxx_std_20)

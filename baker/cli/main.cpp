@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "args.h"
+#include "progress.h"
 #include "fas/baker/bake.h"
 #include "fas/baker/version.h"
 #include "fas/formats/asset_writer.h"
@@ -30,33 +31,6 @@ int error(int code, const std::string& message) {
   std::fprintf(stderr, "fas-bake: %s\n", message.c_str());
   return code;
 }
-
-// Progress on stderr. On a terminal: one line per stage, updated in place with its percentage.
-// Otherwise (logs, CI): one line when a stage starts and one when it ends.
-struct Progress {
-  bool enabled = true;
-  bool tty = false;
-  std::string stage;
-  int percent = -1;
-
-  void update(const char* name, float fraction) {
-    if (!enabled) return;
-    const int p = int(fraction * 100.f + 0.5f);
-    if (stage != name) {
-      finish();
-      stage = name;
-      percent = -1;
-      if (!tty) std::fprintf(stderr, "fas-bake: %s ...\n", name);
-    }
-    if (tty && p != percent) std::fprintf(stderr, "\rfas-bake: %-10s %3d%%", name, p);
-    percent = p;
-  }
-  void finish() {
-    if (!enabled || stage.empty()) return;
-    if (tty) std::fprintf(stderr, "\rfas-bake: %-10s done\n", stage.c_str());
-    stage.clear();
-  }
-};
 
 std::string directoryOf(const std::string& path) {
   const size_t slash = path.find_last_of('/');

@@ -700,11 +700,14 @@ void Simplifier::run() {
   }
 
   // Section 3: exact initial neighbor lists (parallel, deterministic).
+  if (ctx_) ctx_->report("neighbors", 0.f);
   {
     NeighborLists nl;
     queryAllNeighbors(nl, out_.surfels.positions.data(), out_.surfels.radii.data(), n0_, cfg_.threads);
+    if (ctx_) ctx_->report("neighbors", 0.6f);
     packNeighborLists(initial_, std::move(nl), cfg_.threads);
   }
+  if (ctx_) ctx_->report("neighbors", 0.8f);
   // The dynamic grid of the collapse loop, built after the search's own static grid is gone.
   grid_.init(static_cast<uint32_t>(cap), suggestedBaseCell(out_.surfels.radii.data(), n0_), n0_);
   for (uint32_t i = 0; i < n0_; ++i) grid_.insert(i, out_.surfels.positions.data(), out_.surfels.radii.data());
@@ -724,6 +727,7 @@ void Simplifier::run() {
     if (cfg_.cost == CostVariant::Robust && diameter > 0.f) color_norm_ = std::max(diameter, kMinColorRange);
   }
   st_.color_normalizer = color_norm_;
+  if (ctx_) ctx_->report("neighbors", 1.f);
   st_.seconds_neighbors = secondsSince(t0);
   st_.cpu_seconds_neighbors = cpuNow() - c0;
   const auto t1 = Clock::now();
@@ -742,6 +746,7 @@ void Simplifier::run() {
   rev_head_.assign(n0_, kNone);
 
   // Initial costs (parallel: each depends on its own neighborhood only).
+  if (ctx_) ctx_->report("costs", 0.f);
   std::vector<float> cost0(n0_);
   {
     const uint32_t workers = std::max<uint32_t>(
@@ -777,6 +782,7 @@ void Simplifier::run() {
     }
   for (size_t k = (heap_.size() + kHeapArity - 2) / kHeapArity; k-- > 0;) siftDown(k);
   std::vector<float>().swap(cost0);
+  if (ctx_) ctx_->report("costs", 1.f);
   st_.seconds_initial_costs = secondsSince(t1);
   st_.cpu_seconds_initial_costs = cpuNow() - c1;
   const auto t2 = Clock::now();

@@ -7,8 +7,8 @@
 namespace fas {
 
 struct Context {
-  // Called with the stage name ("surfelize", "neighbors", "simplify", ...) and the fraction done
-  // in [0, 1]. Called at most a few hundred times per stage; may be empty.
+  // Called with the stage name ("surfelize", "neighbors", "costs", "simplify", "levels") and
+  // the fraction done in [0, 1]. Called at most a few hundred times per stage; may be empty.
   std::function<void(const char* stage, float fraction)> progress;
 
   void report(const char* stage, float fraction) const {

@@ -152,7 +152,8 @@ struct SimplifyStats {
 };
 
 // Simplifies `input` all the way (every level is a cut of the forest written to `out`).
-// `input` must have unit normals and radii > 0. context: progress "simplify"; may be null.
+// `input` must have unit normals and radii > 0. context: progress "neighbors" (the initial
+// search), "costs" (the initial costs), then "simplify" (the collapses); may be null.
 void simplify(SurfelHierarchy& out, const SurfelCloud& input, const SimplifyConfig& config,
               const Context* context = nullptr, SimplifyStats* stats = nullptr);
 // The same, taking the input's arrays over as the hierarchy's leaves instead of copying them
