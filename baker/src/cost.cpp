@@ -75,12 +75,57 @@ float adaptiveWeight(float f, float g) {
   return s > 0.f ? f / s : 0.5f;  // paper-notes 2: 0/0 -> 1/2 (the bracket of Eq. 1 is 0 anyway)
 }
 
+// The four terms in two passes over the members instead of seven: the members are scattered
+// over the arrays (a scan's neighborhoods hold about 60), so their reads are what costs. Each
+// sum is the separate functions' own, in the same order: the terms are bit for bit theirs.
 CostTerms costTerms(const MemberView& b, float color_normalizer) {
   CostTerms t;
-  t.a = sizeTerm(b);
-  t.e = radiusRegularity(b);
-  t.f = normalVariation(b);
-  t.g = colorVariation(b, color_normalizer);
+  if (b.count == 0) return t;
+  const bool colors = b.colors != nullptr && color_normalizer > 0.f;
+  double rsum = 0.0, wsum = 0.0, mn[3] = {0.0, 0.0, 0.0}, mc[3] = {0.0, 0.0, 0.0};
+  for (size_t k = 0; k < b.count; ++k) {
+    const uint32_t j = b.members[k];
+    const double r = b.radii[j];
+    rsum += r;
+    const double w = r * r;
+    wsum += w;
+    for (int a = 0; a < 3; ++a) mn[a] += w * b.normals[3 * size_t(j) + a];
+    if (colors)
+      for (int a = 0; a < 3; ++a) mc[a] += w * b.colors[3 * size_t(j) + a];
+  }
+  const double mean = rsum / double(b.count);
+  t.a = static_cast<float>(double(b.count) * kPi * mean * mean);
+  const bool weighted = wsum > 0.0;
+  if (weighted)
+    for (int a = 0; a < 3; ++a) mn[a] /= wsum, mc[a] /= wsum;
+  double rvar = 0.0, nvar = 0.0, cvar = 0.0;
+  for (size_t k = 0; k < b.count; ++k) {
+    const uint32_t j = b.members[k];
+    const double r = b.radii[j];
+    const double dr = r - mean;
+    rvar += dr * dr;
+    if (!weighted) continue;
+    const double w = r * r;
+    double d2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double d = b.normals[3 * size_t(j) + a] - mn[a];
+      d2 += d * d;
+    }
+    nvar += w * d2;
+    if (colors) {
+      double c2 = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        const double d = b.colors[3 * size_t(j) + a] - mc[a];
+        c2 += d * d;
+      }
+      cvar += w * c2;
+    }
+  }
+  t.e = mean > 0.0 ? static_cast<float>(std::sqrt(rvar / double(b.count)) / mean) : 0.f;
+  if (weighted) {
+    t.f = static_cast<float>(0.5 * std::sqrt(std::max(0.0, nvar / wsum)));
+    if (colors) t.g = static_cast<float>(std::sqrt(std::max(0.0, cvar / wsum)) / double(color_normalizer));
+  }
   return t;
 }
 

@@ -85,6 +85,36 @@ TEST_CASE("colorVariation", "[cost]") {
   }
 }
 
+TEST_CASE("costTerms gives the separate terms bit for bit", "[cost]") {
+  // costTerms sums everything in two passes; each term must stay the separate function's own.
+  test::Rng rng(5);
+  const size_t n = 400;
+  std::vector<float> radii(n), normals(3 * n), colors(3 * n);
+  for (size_t i = 0; i < n; ++i) {
+    radii[i] = i % 50 == 0 ? 0.f : rng.uniform(0.001f, 0.1f);  // some zero radii
+    float v[3] = {rng.uniform(-1.f, 1.f), rng.uniform(-1.f, 1.f), rng.uniform(0.1f, 1.f)};
+    const float l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    for (int a = 0; a < 3; ++a) normals[3 * i + a] = v[a] / l, colors[3 * i + a] = rng.uniform();
+  }
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<uint32_t> m;
+    const size_t count = trial % 7 == 0 ? 1 : 2 + rng.next() % 80;
+    for (size_t k = 0; k < count; ++k) m.push_back(uint32_t(rng.next() % n));
+    if (trial % 11 == 0) m.assign(count, 0);  // only a zero radius: no weights
+    const bool with_colors = trial % 3 != 0;
+    const float normalizer = trial % 5 == 0 ? 0.f : 0.7f;
+    const MemberView v{m.data(), m.size(), radii.data(), normals.data(), with_colors ? colors.data() : nullptr};
+    const CostTerms t = costTerms(v, normalizer);
+    REQUIRE(t.a == sizeTerm(v));
+    REQUIRE(t.e == radiusRegularity(v));
+    REQUIRE(t.f == normalVariation(v));
+    REQUIRE(t.g == colorVariation(v, normalizer));
+  }
+  const MemberView empty{nullptr, 0, radii.data(), normals.data(), colors.data()};
+  const CostTerms t = costTerms(empty, 1.f);
+  REQUIRE((t.a == 0.f && t.e == 0.f && t.f == 0.f && t.g == 0.f));
+}
+
 TEST_CASE("adaptiveWeight", "[cost]") {
   SECTION("is f / (f + g) (Eq. 6)") { REQUIRE(adaptiveWeight(float(kF), float(kG)) == Approx(kF / (kF + kG))); }
   SECTION("is 1/2 when f = g = 0 (paper-notes 2)") { REQUIRE(adaptiveWeight(0.f, 0.f) == 0.5f); }
