@@ -16,6 +16,12 @@ target_link_libraries(bench_simplify PRIVATE fas::baker fas::formats meshoptimiz
 target_compile_definitions(bench_simplify PRIVATE FAS_DATA_DIR="${FAS_DATA_DIR}")
 fas_set_warnings(bench_simplify)
 
+# bench_scale: whole bakes of generated point sets of growing size (time per stage, heap per point).
+add_executable(bench_scale bench_scale.cpp)
+target_link_libraries(bench_scale PRIVATE fas::baker meshoptimizer::meshoptimizer)
+target_compile_features(bench_scale PRIVATE cxx_std_20)
+fas_set_warnings(bench_scale)
+
 # bench_quality: the paper's quality claims on the real models (scripts/quality.sh -> docs/quality.md).
 add_executable(bench_quality quality/quality_main.cpp)
 target_link_libraries(bench_quality PRIVATE fas::baker fas::formats)

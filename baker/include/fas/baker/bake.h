@@ -115,7 +115,8 @@ struct BakeStats {
 
 // The whole baker: surfelize(model) -> simplify -> buildBakedAsset(config.levels). The model
 // must have at least one vertex with finite positions (the readers guarantee finiteness; the
-// CLI rejects empty inputs). Progress stages: "surfelize", "simplify", "levels".
+// CLI rejects empty inputs). Progress stages: "surfelize", "neighbors", "costs", "simplify",
+// "levels".
 // Deterministic for any config.threads.
 void bake(BakedAsset& out, BakeStats& stats, const InputModel& model, const BakeConfig& config,
           const Context* context = nullptr);

@@ -1,0 +1,165 @@
+// bench_scale: how a whole bake grows with the input. A colored point set is generated here at
+// each size (no file): points on a bumpy torus (R = 1, a = 0.35, bumps of 0.01, noise of
+// 0.0005), 8-bit sRGB colors in stripes and a gradient, as a scan's PLY gives them. fas bakes
+// it as fas-bake does (bake(): normals and radii estimated, the full hierarchy, five levels),
+// and meshopt_simplifyPoints (meshoptimizer 0.18) runs to 10% on the same positions in the same
+// process as the baseline. Printed per size: seconds per stage, points per second, the heap
+// peak over the bake per input point, and the time per point against the smallest size's and
+// against meshopt's, so that growth beyond linear shows as a rising ratio.
+//
+// Usage: bench_scale [--points N,N,...] [--threads T] [--random-order]
+// (default 250000,1000000,2000000 and all threads; 10M points take about 3 minutes and 4.8 GB
+// here.) The points are in spatial order, as in a scan's file; --random-order keeps the
+// generator's order, where every neighbor read misses the cache once the arrays outgrow it.
+#include <meshoptimizer.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "fas/baker/bake.h"
+#include "fas/baker/neighbors.h"
+#include "heap_counter.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// The sRGB decode of an 8-bit value, as the readers do.
+float srgbToLinear(uint8_t v) {
+  const float c = float(v) / 255.f;
+  return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+// Area-uniform points on the torus by rejection, a fixed seed per size (splitmix64).
+fas::InputModel makeTorus(size_t n) {
+  uint64_t state = 0x5eed0000ull + n;
+  auto uniform = [&state] {
+    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return double((z ^ (z >> 31)) >> 11) * (1.0 / 9007199254740992.0);
+  };
+  const double kPi = 3.14159265358979323846, R = 1.0, a = 0.35;
+  fas::InputModel m;
+  m.positions.resize(3 * n);
+  m.colors.resize(3 * n);
+  for (size_t i = 0; i < n; ++i) {
+    double u, v;
+    do {
+      u = 2 * kPi * uniform();
+      v = 2 * kPi * uniform();
+    } while (uniform() * (R + a) > R + a * std::cos(v));
+    const double r = a + 0.01 * std::sin(17 * u) * std::sin(11 * v) + 0.0005 * (uniform() - 0.5);
+    m.positions[3 * i] = float((R + r * std::cos(v)) * std::cos(u));
+    m.positions[3 * i + 1] = float((R + r * std::cos(v)) * std::sin(u));
+    m.positions[3 * i + 2] = float(r * std::sin(v));
+    const bool stripe = std::fmod(u * 40 / (2 * kPi), 1.0) < 0.5;
+    const uint8_t c[3] = {uint8_t(stripe ? 220 : 40), uint8_t(128 + 100 * std::sin(v)), uint8_t(stripe ? 30 : 200)};
+    for (int k = 0; k < 3; ++k) m.colors[3 * i + k] = srgbToLinear(c[k]);
+  }
+  return m;
+}
+
+// Puts the points in Morton order (fas::spatialOrder): a scan's file is in scan order,
+// neighbors mostly near in the file, and the rejection sampling above is not.
+void sortSpatially(fas::InputModel& m) {
+  std::vector<uint32_t> order;
+  fas::spatialOrder(order, m.positions.data(), m.vertexCount());
+  fas::InputModel sorted;
+  sorted.positions.resize(m.positions.size());
+  sorted.colors.resize(m.colors.size());
+  for (size_t i = 0; i < order.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      sorted.positions[3 * i + k] = m.positions[3 * size_t(order[i]) + k];
+      sorted.colors[3 * i + k] = m.colors[3 * size_t(order[i]) + k];
+    }
+  m = std::move(sorted);
+}
+
+std::vector<size_t> parseSizes(const char* s) {
+  std::vector<size_t> out;
+  while (*s) {
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(s, &end, 10);
+    if (end == s || v < 1000) return {};
+    out.push_back(size_t(v));
+    s = *end == ',' ? end + 1 : end;
+    if (*end && *end != ',') return {};
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<size_t> sizes = {250000, 1000000, 2000000};
+  uint32_t threads = 0;
+  bool random_order = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--random-order")) {
+      random_order = true;
+    } else if (!std::strcmp(argv[i], "--points") && i + 1 < argc) {
+      sizes = parseSizes(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
+      threads = uint32_t(std::strtoul(argv[++i], nullptr, 10));
+    } else {
+      sizes.clear();
+    }
+    if (sizes.empty()) {
+      std::fprintf(stderr, "usage: bench_scale [--points N,N,...] [--threads T] [--random-order]   (each N >= 1000)\n");
+      return 1;
+    }
+  }
+  std::printf("bench_scale: a colored point set on a bumpy torus, baked whole (normals and radii estimated);\n"
+              "baseline meshopt_simplifyPoints to 10%% on the same positions; threads %u (0 = all); points %s\n",
+              threads, random_order ? "in random order" : "in spatial (Morton) order, as a scan's file");
+  std::printf("%10s %9s %9s %9s %9s %9s %9s %11s %9s %10s %9s\n", "points", "surfelize", "neighbors", "costs",
+              "collapse", "levels", "total s", "points/s", "heap B/pt", "x smallest", "x meshopt");
+  double first_per_point = 0.0;
+  for (const size_t n : sizes) {
+    fas::InputModel model = makeTorus(n);
+    if (!random_order) sortSpatially(model);
+
+    // Baseline: meshopt on the same positions, best of two.
+    double meshopt = 1e30;
+    {
+      std::vector<unsigned int> kept(n);
+      for (int rep = 0; rep < 2; ++rep) {
+        const auto t = Clock::now();
+        meshopt_simplifyPoints(kept.data(), model.positions.data(), n, 12, n / 10);
+        meshopt = std::min(meshopt, secondsSince(t));
+      }
+    }
+
+    fas::BakeConfig config = fas::defaultBakeConfig();
+    config.threads = threads;
+    fas::BakedAsset asset;
+    fas::BakeStats stats;
+    const size_t live0 = g_live.load();
+    g_peak.store(live0);
+    const auto t = Clock::now();
+    fas::bake(asset, stats, std::move(model), config);
+    const double total = secondsSince(t);
+    // The model (24 B per point here) is counted at the start and released after surfelize.
+    const double heap_per_point = double(g_peak.load() - live0 + 24 * n) / double(n);
+    const double per_point = total / double(n);
+    if (first_per_point == 0.0) first_per_point = per_point;
+    const fas::SimplifyStats& s = stats.simplify;
+    std::printf("%10zu %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f %11.0f %9.1f %10.2f %9.1f\n", n, stats.seconds_surfelize,
+                s.seconds_neighbors, s.seconds_initial_costs, s.seconds_collapse, stats.seconds_levels, total,
+                double(n) / total, heap_per_point, per_point / first_per_point, total / meshopt);
+    std::fflush(stdout);
+  }
+  std::printf("(heap B/pt: the heap's peak over bake() per input point, the input model's 24 B included;\n"
+              " x smallest: time per point over the first size's; x meshopt: total over meshopt's time)\n");
+  return 0;
+}
