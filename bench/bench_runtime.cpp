@@ -259,9 +259,8 @@ uint64_t touchedLines(const HierarchyView& v, const CutOutput& cut, std::vector<
 
 // Line floor: the best time of one 8-byte load from each of `lines`, in their order, with a
 // prefetch 64 lines ahead (of 0, 16, 64 and 256 here, 64 and 256 were the fastest, within 10%
-// of each other): what reading the cut's lines
-// in the cut's order costs before any work on them. Above the memory floor where the lines are
-// spread (short runs with gaps, four arrays).
+// of each other): what reading the cut's lines in the cut's order costs before any work on
+// them. Above the memory floor where the lines are spread (short runs with gaps, four arrays).
 double lineTouchTime(const std::vector<const char*>& lines) {
   volatile uint64_t sink = 0;
   return bestTime([&] {

@@ -15,12 +15,12 @@
 #include <utility>
 
 #include "args.h"
-#include "progress.h"
 #include "fas/baker/bake.h"
 #include "fas/baker/version.h"
 #include "fas/formats/asset_writer.h"
 #include "fas/formats/io.h"
 #include "fas/formats/model_reader.h"
+#include "progress.h"
 #include "report.h"
 
 namespace {

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "args.h"
-#include "progress.h"
 #include "common/synthetic.h"
+#include "progress.h"
 
 namespace {
 
