@@ -8,9 +8,9 @@
 // against meshopt's, so that growth beyond linear shows as a rising ratio.
 //
 // Usage: bench_scale [--points N,N,...] [--threads T] [--random-order]
-// (default 250000,1000000,2000000 and all threads; 10M points take about 3 minutes and 4.8 GB
-// here.) The points are in spatial order, as in a scan's file; --random-order keeps the
-// generator's order, where every neighbor read misses the cache once the arrays outgrow it.
+// (default 250000,1000000,2000000 and all threads; 10M points take about 2 minutes and 4.4 GB
+// of heap here.) The points are in spatial order, as in a scan's file; --random-order keeps
+// the generator's order, where every neighbor read misses the cache once the arrays outgrow it.
 #include <meshoptimizer.h>
 
 #include <algorithm>
