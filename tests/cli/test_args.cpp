@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -179,56 +180,47 @@ TEST_CASE("parseBakeArgs") {
 
 TEST_CASE("progress lines: in place on a terminal, a line per stage and every 10 s in a log", "[cli]") {
   using Clock = Progress::Clock;
-  auto text = [](std::FILE* f) {
+  const auto at = [](double seconds) {
+    return Clock::time_point{} + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  };
+  // What a Progress (terminal or log, enabled or quiet) writes for the updates `run` makes.
+  auto written = [](bool tty, bool enabled, auto&& run) {
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::tmpfile(), &std::fclose);
+    REQUIRE(f);
+    Progress p;
+    p.out = f.get();
+    p.tty = tty;
+    p.enabled = enabled;
+    run(p);
+    p.finish();
     std::string s;
-    std::rewind(f);
-    for (int c; (c = std::fgetc(f)) != EOF;) s.push_back(char(c));
+    std::rewind(f.get());
+    for (int c; (c = std::fgetc(f.get())) != EOF;) s.push_back(char(c));
     return s;
   };
-  const Clock::time_point t0{};
-  const auto at = [&](double seconds) {
-    return t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
-  };
   SECTION("log") {
-    std::FILE* f = std::tmpfile();
-    REQUIRE(f);
-    Progress p;
-    p.out = f;
-    p.update("simplify", 0.f, at(0));
-    p.update("simplify", 0.2f, at(5));    // within 10 s of the stage's line: nothing
-    p.update("simplify", 0.4f, at(10.5));  // a line
-    p.update("simplify", 0.5f, at(15));   // within 10 s of that line: nothing
-    p.update("simplify", 0.5f, at(21));   // the same percentage, but 10 s on: it is alive
-    p.update("levels", 0.f, at(22));
-    p.finish();
-    REQUIRE(text(f) == "fas-bake: simplify ...\nfas-bake: simplify 40%\nfas-bake: simplify 50%\nfas-bake: levels ...\n");
-    std::fclose(f);
+    REQUIRE(written(false, true, [&](Progress& p) {
+              p.update("simplify", 0.f, at(0));
+              p.update("simplify", 0.2f, at(5));     // within 10 s of the stage's line: nothing
+              p.update("simplify", 0.4f, at(10.5));  // a line
+              p.update("simplify", 0.5f, at(15));    // within 10 s of that line: nothing
+              p.update("simplify", 0.5f, at(21));    // the same percentage, but 10 s on: it is alive
+              p.update("levels", 0.f, at(22));
+            }) == "fas-bake: simplify ...\nfas-bake: simplify 40%\nfas-bake: simplify 50%\nfas-bake: levels ...\n");
   }
   SECTION("terminal") {
-    std::FILE* f = std::tmpfile();
-    REQUIRE(f);
-    Progress p;
-    p.out = f;
-    p.tty = true;
-    p.update("read", 0.f, at(0));
-    p.update("read", 0.f, at(1));  // the same percentage: not rewritten
-    p.update("read", 1.f, at(20));
-    p.update("write", 0.5f, at(21));
-    p.finish();
-    REQUIRE(text(f) == "\rfas-bake: read         0%\rfas-bake: read       100%\rfas-bake: read       done\n"
-                       "\rfas-bake: write       50%\rfas-bake: write      done\n");
-    std::fclose(f);
+    REQUIRE(written(true, true, [&](Progress& p) {
+              p.update("read", 0.f, at(0));
+              p.update("read", 0.f, at(1));  // the same percentage: not rewritten
+              p.update("read", 1.f, at(20));
+              p.update("write", 0.5f, at(21));
+            }) == "\rfas-bake: read         0%\rfas-bake: read       100%\rfas-bake: read       done\n"
+                  "\rfas-bake: write       50%\rfas-bake: write      done\n");
   }
   SECTION("quiet") {
-    std::FILE* f = std::tmpfile();
-    REQUIRE(f);
-    Progress p;
-    p.out = f;
-    p.enabled = false;
-    p.update("read", 0.f, at(0));
-    p.update("read", 1.f, at(30));
-    p.finish();
-    REQUIRE(text(f).empty());
-    std::fclose(f);
+    REQUIRE(written(false, false, [&](Progress& p) {
+              p.update("read", 0.f, at(0));
+              p.update("read", 1.f, at(30));
+            }).empty());
   }
 }
