@@ -4,11 +4,12 @@
 // it as fas-bake does (bake(): normals and radii estimated, the full hierarchy, five levels),
 // and meshopt_simplifyPoints (meshoptimizer 0.18) runs to 10% on the same positions in the same
 // process as the baseline. Printed per size: seconds per stage, points per second, the heap
-// peak over the bake per input point, and the time per point against the smallest size's and
-// against meshopt's, so that growth beyond linear shows as a rising ratio.
+// peak over the bake per input point (and on a second line in each progress stage), and the
+// time per point against the smallest size's and against meshopt's, so that growth beyond
+// linear shows as a rising ratio.
 //
 // Usage: bench_scale [--points N,N,...] [--threads T] [--random-order]
-// (default 250000,1000000,2000000 and all threads; 10M points take about 2 minutes and 4.4 GB
+// (default 250000,1000000,2000000 and all threads; 10M points take about 1.5 minutes and 2.5 GB
 // of heap here.) The points are in spatial order, as in a scan's file; --random-order keeps
 // the generator's order, where every neighbor read misses the cache once the arrays outgrow it.
 #include <meshoptimizer.h>
@@ -24,6 +25,7 @@
 #include <vector>
 
 #include "fas/baker/bake.h"
+#include "fas/baker/context.h"
 #include "fas/baker/neighbors.h"
 #include "heap_counter.h"
 
@@ -84,6 +86,23 @@ void sortSpatially(fas::InputModel& m) {
     }
   m = std::move(sorted);
 }
+
+// The heap's peak in each progress stage of bake(): at the first report of a stage, the peak
+// so far goes to the stage before and the peak restarts from the live bytes.
+struct StagePeaks {
+  std::vector<std::string> stage;
+  std::vector<size_t> peak;
+  void report(const char* name) {
+    if (!stage.empty() && stage.back() == name) return;
+    if (!stage.empty()) peak.push_back(g_peak.load());
+    stage.emplace_back(name);
+    g_peak.store(g_live.load());
+  }
+  void finish() {
+    if (stage.empty()) stage.emplace_back("bake");  // no report at all: the whole bake
+    if (peak.size() < stage.size()) peak.push_back(g_peak.load());
+  }
+};
 
 std::vector<size_t> parseSizes(const char* s) {
   std::vector<size_t> out;
@@ -146,17 +165,25 @@ int main(int argc, char** argv) {
     fas::BakeStats stats;
     const size_t live0 = g_live.load();
     g_peak.store(live0);
+    StagePeaks stages;
+    fas::Context context;
+    context.progress = [&](const char* stage, float) { stages.report(stage); };
     const auto t = Clock::now();
-    fas::bake(asset, stats, std::move(model), config);
+    fas::bake(asset, stats, std::move(model), config, &context);
     const double total = secondsSince(t);
+    stages.finish();
     // The model (24 B per point here) is counted at the start and released after surfelize.
-    const double heap_per_point = double(g_peak.load() - live0 + 24 * n) / double(n);
+    auto perPoint = [&](size_t peak) { return double(peak - live0 + 24 * n) / double(n); };
+    const double heap_per_point = perPoint(*std::max_element(stages.peak.begin(), stages.peak.end()));
     const double per_point = total / double(n);
     if (first_per_point == 0.0) first_per_point = per_point;
     const fas::SimplifyStats& s = stats.simplify;
     std::printf("%10zu %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f %11.0f %9.1f %10.2f %9.1f\n", n, stats.seconds_surfelize,
                 s.seconds_neighbors, s.seconds_initial_costs, s.seconds_collapse, stats.seconds_levels, total,
                 double(n) / total, heap_per_point, per_point / first_per_point, total / meshopt);
+    std::printf("%10s heap peak by stage, B/pt:", "");
+    for (size_t k = 0; k < stages.stage.size(); ++k) std::printf(" %s %.1f", stages.stage[k].c_str(), perPoint(stages.peak[k]));
+    std::printf("\n");
     std::fflush(stdout);
   }
   std::printf("(heap B/pt: the heap's peak over bake() per input point, the input model's 24 B included;\n"

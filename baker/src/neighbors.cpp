@@ -18,6 +18,7 @@
 #include <cmath>
 #include <thread>
 
+#include "fas/baker/packed_neighbors.h"
 #include "overlap.h"
 #include "parallel.h"
 
@@ -290,10 +291,10 @@ class StaticDiskGrid {
   size_t size() const { return id_.size(); }
   // The id stored at index k (storage order: level, column, x; spatially coherent).
   uint32_t idAt(size_t k) const { return id_[k]; }
-  // Calls emit(m) for every stored index m >= after, m != k, whose disk overlaps disk k (any
-  // order). With after = k + 1 every overlapping pair is found exactly once.
+  // Calls emit(m) for every stored index m != k outside [skip_begin, skip_end) whose disk
+  // overlaps disk k (any order).
   template <class Emit>
-  void scan(size_t k, size_t after, Emit&& emit) const;
+  void scan(size_t k, size_t skip_begin, size_t skip_end, Emit&& emit) const;
   // Keeps only the id mapping (the search is done).
   void releaseDisks() {
     std::vector<PackedDisk>().swap(disk_);
@@ -382,10 +383,20 @@ void StaticDiskGrid::build(const float* positions, const float* radii, size_t n)
 }
 
 template <class Emit>
-void StaticDiskGrid::scan(size_t k, size_t after, Emit&& emit) const {
+void StaticDiskGrid::scan(size_t k, size_t skip_begin, size_t skip_end, Emit&& emit) const {
   const PackedDisk& me = disk_[k];
   const float p[3] = {me.x, me.y, me.z};
   const float r = me.r;
+  // The run [from, to) of a column, from its first x inside the window.
+  auto run = [&](size_t from, size_t to, float x_lo, float x_hi) {
+    if (from >= to) return;
+    const PackedDisk* last = disk_.data() + to;
+    for (const PackedDisk* d = firstAtLeast(disk_.data() + from, last, x_lo); d != last && d->x <= x_hi; ++d) {
+      const float q[3] = {d->x, d->y, d->z};
+      const size_t m = size_t(d - disk_.data());
+      if (m != k && disksOverlap(p, r, q, d->r)) emit(m);
+    }
+  };
   for (const ColumnLevel& c : levels_) {
     const double reach_y = windowReach(r, c.max_radius, p[1]), reach_z = windowReach(r, c.max_radius, p[2]);
     const double reach_x = windowReach(r, c.max_radius, p[0]);
@@ -397,99 +408,120 @@ void StaticDiskGrid::scan(size_t k, size_t after, Emit&& emit) const {
     for (uint32_t cz = z_lo; cz <= z_hi; ++cz) {
       const size_t row = c.first_column + size_t(cz) * c.ny;
       for (uint32_t cy = y_lo; cy <= y_hi; ++cy) {
-        const size_t end = column_begin_[row + cy + 1];
-        if (end <= after) continue;  // the whole column precedes `after`
-        const PackedDisk* first = disk_.data() + std::max<size_t>(column_begin_[row + cy], after);
-        const PackedDisk* last = disk_.data() + end;
-        for (const PackedDisk* d = firstAtLeast(first, last, x_lo); d != last && d->x <= x_hi; ++d) {
-          const float q[3] = {d->x, d->y, d->z};
-          const size_t m = size_t(d - disk_.data());
-          if (m != k && disksOverlap(p, r, q, d->r)) emit(m);
+        const size_t begin = column_begin_[row + cy], end = column_begin_[row + cy + 1];
+        if (end <= skip_begin || begin >= skip_end) {
+          run(begin, end, x_lo, x_hi);
+        } else {  // the skipped range cuts the column: the parts before and after it
+          run(begin, skip_begin, x_lo, x_hi);
+          run(skip_end, end, x_lo, x_hi);
         }
       }
     }
   }
 }
 
-// Sets out.begin from out.count with the lists in Morton order of their owners (`order`, the
-// owners in memory order); returns the total length.
-uint64_t layOutInSpatialOrder(NeighborLists& out, std::vector<uint32_t>& order, const float* positions) {
-  spatialOrder(order, positions, out.count.size());
-  uint64_t total = 0;
-  for (const uint32_t i : order) {
-    out.begin[i] = total;
-    total += out.count[i];
-  }
-  return total;
-}
-
-// Every overlapping pair is tested once (from its earlier disk in storage order) and written
-// into both lists, which halves the search. The half lists (each disk's partners later in
-// storage order, as storage indices) are collected per chunk of storage order on any number of
-// workers; the degrees, the layout and the scatter then follow that order, and each list is
-// sorted by id at the end: the lists are the same for any worker count.
-void collectPairs(NeighborLists& out, StaticDiskGrid& grid, const float* positions, uint32_t workers) {
-  const size_t n = grid.size();
-  constexpr size_t kChunk = 4096;
-  std::vector<std::vector<uint32_t>> half((n + kChunk - 1) / kChunk);
-  std::vector<uint32_t> half_count(n, 0);  // per storage index
-  forEachChunk(n, kChunk, workers, [&](size_t c, size_t begin, size_t end) {
-    std::vector<uint32_t>& partners = half[c];
-    for (size_t k = begin; k < end; ++k) {
-      const size_t before = partners.size();
-      grid.scan(k, k + 1, [&](size_t m) { partners.push_back(static_cast<uint32_t>(m)); });
-      half_count[k] = static_cast<uint32_t>(partners.size() - before);
-    }
-    partners.shrink_to_fit();
-  });
-  grid.releaseDisks();
-  // Degrees in storage order (out.count is indexed by id; the half lists by storage index).
-  std::vector<uint32_t> degree(half_count);
-  for (const std::vector<uint32_t>& partners : half)
-    for (const uint32_t m : partners) ++degree[m];
-  // The lists are laid out in Morton order of their owners: the collapse loop reads the lists
-  // of spatial neighbors together, and the grid's (level, column) order would spread them.
-  for (size_t k = 0; k < n; ++k) out.count[grid.idAt(k)] = degree[k];
-  std::vector<uint32_t>().swap(degree);
-  std::vector<uint32_t> order;
-  const uint64_t total = layOutInSpatialOrder(out, order, positions);
-  std::fill(out.count.begin(), out.count.end(), 0u);  // the scatter below counts again
-  out.list.resize(total);
-  for (size_t c = 0, k = 0; c < half.size(); ++c) {
-    const uint32_t* e = half[c].data();
-    for (const size_t end = std::min(n, (c + 1) * kChunk); k < end; ++k) {
-      const uint32_t i = grid.idAt(k);
-      for (const uint32_t* last = e + half_count[k]; e != last; ++e) {
-        const uint32_t j = grid.idAt(*e);
-        out.list[out.begin[i] + out.count[i]++] = j;
-        out.list[out.begin[j] + out.count[j]++] = i;
-      }
-    }
-    std::vector<uint32_t>().swap(half[c]);
-  }
-  // In memory order: the lists are read and written front to back.
-  forEachChunk(n, 4 * kChunk, workers, [&](size_t, size_t begin, size_t end) {
-    for (size_t k = begin; k < end; ++k) {
-      const uint32_t i = order[k];
-      std::sort(out.list.begin() + out.begin[i], out.list.begin() + out.begin[i] + out.count[i]);
-    }
-  });
-}
-
 }  // namespace
 
-void queryAllNeighbors(NeighborLists& out, const float* positions, const float* radii, size_t n, uint32_t threads) {
+// The lists are built chunk by chunk of the grid's storage order (consecutive queries touch the
+// same columns: the search is memory-bound). A pair inside a chunk is tested once, from its
+// earlier disk, and written into both lists; a pair across chunks is tested from both sides, once
+// in each chunk. So no unpacked list of the whole set is ever held (the pair-once scatter into
+// whole-set lists needed 4 bytes per entry; docs/algorithm.md "Performance and memory"). Each
+// chunk's lists are sorted and encoded into its block; the blocks are then copied into owner id
+// order, which the initial costs and the collapse loop read in. A chunk's block depends on its
+// range alone: the result is the same for any worker count.
+void queryAllNeighborsPacked(PackedNeighborLists& out, const float* positions, const float* radii, size_t n,
+                             uint32_t threads) {
   out.begin.assign(n, 0);
   out.count.assign(n, 0);
-  out.list.clear();
+  out.bytes.clear();
   if (n == 0) return;
   StaticDiskGrid grid;
   grid.build(positions, radii, n);
-  // Queries run in the grid's storage order, so consecutive queries touch the same columns
-  // (the search is memory-bound).
-  const uint32_t workers =
-      std::max<uint32_t>(1, std::min<uint32_t>(resolveThreadCount(threads), uint32_t((n + 4095) / 4096)));
-  collectPairs(out, grid, positions, workers);
+  constexpr size_t kChunk = 4096;
+  const size_t chunks = (n + kChunk - 1) / kChunk;
+  const uint32_t workers = std::max<uint32_t>(1, std::min<uint32_t>(resolveThreadCount(threads), uint32_t(chunks)));
+  std::vector<std::vector<uint8_t>> blocks(chunks);  // lists in storage order, chunk by chunk
+  // Per-thread scratch, reused from chunk to chunk: only the exact-sized blocks stay allocated,
+  // so they lie packed in the allocator's heap. (Scratch grown afresh in every chunk left holes
+  // between them: a 10M-point bake then kept 0.9 GB more resident after the search.)
+  struct Scratch {
+    std::vector<uint32_t> owner, partner;  // found entries: (owner - begin, partner's storage index)
+    std::vector<size_t> first, fill;       // per owner: its entries in `ids`
+    std::vector<uint32_t> ids;             // the entries grouped by owner, as ids
+    std::vector<uint8_t> encoded;          // the chunk's lists, encoded
+  };
+  std::vector<Scratch> scratch(workers);
+  // out.begin holds each list's length in bytes until the copy.
+  forEachChunk(n, kChunk, workers, [&](uint32_t worker, size_t c, size_t begin, size_t end) {
+    Scratch& s = scratch[worker];
+    s.owner.clear();
+    s.partner.clear();
+    for (size_t k = begin; k < end; ++k)
+      grid.scan(k, begin, k + 1, [&](size_t m) {
+        s.owner.push_back(uint32_t(k - begin));
+        s.partner.push_back(uint32_t(m));
+        if (m > k && m < end) {  // inside the chunk: m's entry too
+          s.owner.push_back(uint32_t(m - begin));
+          s.partner.push_back(uint32_t(k));
+        }
+      });
+    s.first.assign(end - begin + 1, 0);
+    for (const uint32_t o : s.owner) ++s.first[o + 1];
+    for (size_t o = 0; o < end - begin; ++o) s.first[o + 1] += s.first[o];
+    s.fill.assign(s.first.begin(), s.first.end() - 1);
+    s.ids.resize(s.owner.size());
+    for (size_t e = 0; e < s.owner.size(); ++e) s.ids[s.fill[s.owner[e]]++] = grid.idAt(s.partner[e]);
+    s.encoded.clear();
+    for (size_t k = begin; k < end; ++k) {
+      uint32_t* const list = s.ids.data() + s.first[k - begin];
+      const uint32_t count = static_cast<uint32_t>(s.first[k - begin + 1] - s.first[k - begin]);
+      std::sort(list, list + count);
+      const uint32_t i = grid.idAt(k);
+      const size_t before = s.encoded.size();
+      out.count[i] = count;
+      appendPackedList(s.encoded, i, list, count);
+      out.begin[i] = s.encoded.size() - before;
+    }
+    blocks[c].assign(s.encoded.begin(), s.encoded.end());
+  });
+  std::vector<Scratch>().swap(scratch);
+  grid.releaseDisks();
+  uint64_t total = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const uint64_t length = out.begin[i];
+    out.begin[i] = total;
+    total += length;
+  }
+  out.bytes.resize(total);
+  auto lengthOf = [&](uint32_t i) { return (size_t(i) + 1 < n ? out.begin[i + 1] : total) - out.begin[i]; };
+  for (size_t c = 0, k = 0; c < chunks; ++c) {
+    const uint8_t* from = blocks[c].data();
+    for (const size_t end = std::min(n, (c + 1) * kChunk); k < end; ++k) {
+      const uint32_t i = grid.idAt(k);
+      const size_t length = lengthOf(i);
+      std::copy(from, from + length, out.bytes.data() + out.begin[i]);
+      from += length;
+    }
+    std::vector<uint8_t>().swap(blocks[c]);
+  }
+}
+
+void queryAllNeighbors(NeighborLists& out, const float* positions, const float* radii, size_t n, uint32_t threads) {
+  PackedNeighborLists packed;
+  queryAllNeighborsPacked(packed, positions, radii, n, threads);
+  out.begin.assign(n, 0);
+  uint64_t total = 0;
+  for (size_t i = 0; i < n; ++i) {
+    out.begin[i] = total;
+    total += packed.count[i];
+  }
+  out.list.resize(total);
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t* l = out.list.data() + out.begin[i];
+    packed.forEach(static_cast<uint32_t>(i), [&](uint32_t j) { *l++ = j; });
+  }
+  out.count = std::move(packed.count);
 }
 
 void buildNeighborLists(NeighborLists& out, const SurfelCloud& cloud, uint32_t threads) {

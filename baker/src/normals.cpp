@@ -162,24 +162,38 @@ uint64_t orientNormals(float* normals, const float* positions, size_t count,
   assert(count * size_t(row) < (size_t(1) << 32));
   // Kruskal on 64-bit keys: high half the weight's float bits (non-negative floats order like
   // their bit patterns), low half the directed edge id; unique keys make the sort deterministic.
-  std::vector<uint64_t> keys;
-  keys.reserve(count * k);
+  // Each undirected edge once: from its lower endpoint, or from the higher one when the lower
+  // does not list it (asymmetric k-NN). The edges are marked (a bit per k-NN entry) and counted
+  // first, so that the keys take 8 bytes per edge (about 0.6 k per point) rather than per k-NN
+  // entry: they are the estimation's memory peak.
+  std::vector<uint64_t> is_edge((count * k + 63) / 64, 0);
+  size_t edges = 0;
   for (size_t i = 0; i < count; ++i)
     for (uint32_t j = 0; j < k; ++j) {
       const uint32_t other = neighbors[i * row + j];
       if (other == kNoPoint || other == i) continue;
-      // Each undirected edge once: from its lower endpoint, or from the higher one when the lower
-      // does not list it (asymmetric k-NN).
       if (other < i) {
         const uint32_t* back = neighbors + size_t(other) * row;
         if (std::find(back, back + k, uint32_t(i)) != back + k) continue;
       }
+      const size_t entry = i * k + j;
+      is_edge[entry / 64] |= uint64_t(1) << (entry % 64);
+      ++edges;
+    }
+  std::vector<uint64_t> keys;
+  keys.reserve(edges);
+  for (size_t i = 0; i < count; ++i)
+    for (uint32_t j = 0; j < k; ++j) {
+      const size_t entry = i * k + j;
+      if (!((is_edge[entry / 64] >> (entry % 64)) & 1)) continue;
+      const uint32_t other = neighbors[i * row + j];
       float w = 1.f - std::fabs(dot3(normals + 3 * i, normals + 3 * size_t(other)));
       w = std::max(w, 0.f);
       uint32_t bits;
       std::memcpy(&bits, &w, 4);
       keys.push_back((uint64_t(bits) << 32) | uint64_t(i * row + j));
     }
+  std::vector<uint64_t>().swap(is_edge);
   std::sort(keys.begin(), keys.end());
 
   std::vector<uint32_t> parent(count);

@@ -28,23 +28,30 @@ inline uint8_t* writeVarint(uint8_t* p, uint64_t v) {
 
 inline uint64_t zigzag(int64_t d) { return d < 0 ? (uint64_t(-d) << 1) - 1 : uint64_t(d) << 1; }
 
-// Calls f(value) for the varints of list i: the first entry relative to i, then the gaps.
+// Calls f(value) for the varints of a list: the first entry relative to the owner, then the gaps.
 template <class F>
-void forEachCode(const NeighborLists& lists, size_t i, F&& f) {
-  const uint32_t* l = lists.list.data() + lists.begin[i];
-  const uint32_t c = lists.count[i];
-  if (c == 0) return;
-  f(zigzag(int64_t(l[0]) - int64_t(i)));
-  for (uint32_t k = 1; k < c; ++k) {
-    assert(l[k] > l[k - 1]);
-    f(uint64_t(l[k] - l[k - 1] - 1));
+void forEachCode(uint32_t owner, const uint32_t* ids, uint32_t count, F&& f) {
+  if (count == 0) return;
+  f(zigzag(int64_t(ids[0]) - int64_t(owner)));
+  for (uint32_t k = 1; k < count; ++k) {
+    assert(ids[k] > ids[k - 1]);
+    f(uint64_t(ids[k] - ids[k - 1] - 1));
   }
 }
 
 }  // namespace
 
+void appendPackedList(std::vector<uint8_t>& bytes, uint32_t owner, const uint32_t* ids, uint32_t count) {
+  const size_t at = bytes.size();
+  bytes.resize(at + 5 * size_t(count));  // room for the longest codes: 33 bits take 5 bytes
+  uint8_t* p = bytes.data() + at;
+  forEachCode(owner, ids, count, [&](uint64_t v) { p = writeVarint(p, v); });
+  bytes.resize(size_t(p - bytes.data()));
+}
+
 void packNeighborLists(PackedNeighborLists& out, NeighborLists&& lists, uint32_t threads) {
   const size_t n = lists.count.size();
+  auto codes = [&](size_t i, auto&& f) { forEachCode(uint32_t(i), lists.of(i), lists.count[i], f); };
   // Contiguous owner ranges, one per worker. Pass 1 sizes each range, pass 2 writes each at its
   // offset; the bytes are in owner order whatever the ranges, so any worker count gives the same.
   const size_t workers = std::max<size_t>(1, std::min<size_t>(resolveThreadCount(threads), (n + 65535) / 65536));
@@ -62,7 +69,7 @@ void packNeighborLists(PackedNeighborLists& out, NeighborLists&& lists, uint32_t
   run([&](size_t w) {
     uint64_t bytes = 0;
     for (size_t i = rangeBegin(w), e = rangeBegin(w + 1); i < e; ++i)
-      forEachCode(lists, i, [&](uint64_t v) { bytes += varintSize(v); });
+      codes(i, [&](uint64_t v) { bytes += varintSize(v); });
     range_bytes[w + 1] = bytes;
   });
   for (size_t w = 0; w < workers; ++w) range_bytes[w + 1] += range_bytes[w];
@@ -75,7 +82,7 @@ void packNeighborLists(PackedNeighborLists& out, NeighborLists&& lists, uint32_t
     uint8_t* p = out.bytes.data() + range_bytes[w];
     for (size_t i = rangeBegin(w), e = rangeBegin(w + 1); i < e; ++i) {
       uint8_t* const start = p;
-      forEachCode(lists, i, [&](uint64_t v) { p = writeVarint(p, v); });
+      codes(i, [&](uint64_t v) { p = writeVarint(p, v); });
       lists.begin[i] = uint64_t(start - out.bytes.data());
     }
   });

@@ -701,12 +701,7 @@ void Simplifier::run() {
 
   // Section 3: exact initial neighbor lists (parallel, deterministic).
   if (ctx_) ctx_->report("neighbors", 0.f);
-  {
-    NeighborLists nl;
-    queryAllNeighbors(nl, out_.surfels.positions.data(), out_.surfels.radii.data(), n0_, cfg_.threads);
-    if (ctx_) ctx_->report("neighbors", 0.6f);
-    packNeighborLists(initial_, std::move(nl), cfg_.threads);
-  }
+  queryAllNeighborsPacked(initial_, out_.surfels.positions.data(), out_.surfels.radii.data(), n0_, cfg_.threads);
   if (ctx_) ctx_->report("neighbors", 0.8f);
   // The dynamic grid of the collapse loop, built after the search's own static grid is gone.
   grid_.init(static_cast<uint32_t>(cap), suggestedBaseCell(out_.surfels.radii.data(), n0_), n0_);

@@ -7,20 +7,6 @@ using namespace fas;
 
 namespace {
 
-// Random disks in a unit cube with mixed radii: most small, some medium, a few huge.
-SurfelCloud mixedDisks(int n, uint64_t seed) {
-  test::Rng rng(seed);
-  SurfelCloud s;
-  for (int i = 0; i < n; ++i) {
-    const float u = rng.uniform();
-    float r = rng.uniform(0.005f, 0.03f);
-    if (u > 0.9f) r = rng.uniform(0.05f, 0.2f);
-    if (u > 0.99f) r = rng.uniform(0.5f, 2.f);
-    test::pushSurfel(s, rng.uniform(), rng.uniform(), rng.uniform(), 0.f, 0.f, 1.f, r);
-  }
-  return s;
-}
-
 bool sameLists(const NeighborLists& a, const NeighborLists& b) {
   if (a.count != b.count) return false;
   for (size_t i = 0; i < a.count.size(); ++i)
@@ -33,7 +19,7 @@ bool sameLists(const NeighborLists& a, const NeighborLists& b) {
 TEST_CASE("buildNeighborLists", "[neighbors]") {
   SECTION("equals brute force on random disks of mixed radii, including huge ones") {
     for (uint64_t seed = 1; seed <= 3; ++seed) {
-      const SurfelCloud s = mixedDisks(1500, seed);
+      const SurfelCloud s = test::mixedDisks(1500, seed);
       NeighborLists fast, slow;
       buildNeighborLists(fast, s, 1);
       buildNeighborListsBruteForce(slow, s);
@@ -52,7 +38,7 @@ TEST_CASE("buildNeighborLists", "[neighbors]") {
     REQUIRE(nl.of(2)[0] == 0);
   }
   SECTION("is identical for any thread count") {
-    const SurfelCloud s = mixedDisks(20000, 7);
+    const SurfelCloud s = test::mixedDisks(20000, 7);
     NeighborLists one, three;
     buildNeighborLists(one, s, 1);
     buildNeighborLists(three, s, 3);
@@ -73,7 +59,7 @@ TEST_CASE("buildNeighborLists", "[neighbors]") {
 
 TEST_CASE("SpatialHash", "[neighbors]") {
   SECTION("a dynamic set (erase small disks, insert growing ones) matches brute force") {
-    SurfelCloud s = mixedDisks(800, 11);
+    SurfelCloud s = test::mixedDisks(800, 11);
     const uint32_t n0 = uint32_t(s.size());
     // Room for 400 more ids; positions must not move while inserted, so reserve.
     s.reserve(n0 + 400);

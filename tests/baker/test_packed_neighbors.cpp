@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <utility>
 #include <vector>
 
 #include "common/synthetic.h"
@@ -27,6 +29,50 @@ NeighborLists handMade(const std::vector<std::vector<uint32_t>>& lists) {
 }
 
 }  // namespace
+
+TEST_CASE("queryAllNeighborsPacked", "[neighbors]") {
+  SECTION("equals brute force on random disks of mixed radii, including huge ones") {
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      const SurfelCloud s = test::mixedDisks(9000, seed);  // three chunks of the search
+      PackedNeighborLists fast;
+      queryAllNeighborsPacked(fast, s.positions.data(), s.radii.data(), s.size(), 2);
+      NeighborLists slow;
+      buildNeighborListsBruteForce(slow, s);
+      REQUIRE(fast.size() == s.size());
+      for (uint32_t i = 0; i < s.size(); ++i) {
+        INFO("seed " << seed << ", owner " << i);
+        REQUIRE(fast.count[i] == slow.count[i]);
+        const std::vector<uint32_t> l = unpacked(fast, i);
+        REQUIRE(std::equal(l.begin(), l.end(), slow.of(i), slow.of(i) + slow.count[i]));
+      }
+    }
+  }
+  SECTION("is identical for any thread count, in owner id order, and equals packing the unpacked lists") {
+    const SurfelCloud s = test::mixedDisks(30000, 7);  // eight chunks of the search
+    PackedNeighborLists one, three, packed;
+    queryAllNeighborsPacked(one, s.positions.data(), s.radii.data(), s.size(), 1);
+    queryAllNeighborsPacked(three, s.positions.data(), s.radii.data(), s.size(), 3);
+    REQUIRE(one.begin == three.begin);
+    REQUIRE(one.count == three.count);
+    REQUIRE(one.bytes == three.bytes);
+    NeighborLists unpacked_lists;
+    buildNeighborListsBruteForce(unpacked_lists, s);
+    packNeighborLists(packed, std::move(unpacked_lists), 1);
+    REQUIRE(one.begin == packed.begin);
+    REQUIRE(one.count == packed.count);
+    REQUIRE(one.bytes == packed.bytes);
+  }
+  SECTION("an empty set and a single disk") {
+    PackedNeighborLists p;
+    queryAllNeighborsPacked(p, nullptr, nullptr, 0, 1);
+    REQUIRE(p.size() == 0);
+    SurfelCloud one;
+    test::pushSurfel(one, 0.f, 0.f, 0.f, 0.f, 0.f, 1.f, 1.f);
+    queryAllNeighborsPacked(p, one.positions.data(), one.radii.data(), 1, 1);
+    REQUIRE(p.count == std::vector<uint32_t>{0});
+    REQUIRE(unpacked(p, 0).empty());
+  }
+}
 
 TEST_CASE("packNeighborLists", "[neighbors]") {
   SECTION("round-trips lists below and above the owner, varint boundaries and the full id range") {

@@ -93,4 +93,19 @@ inline SurfelCloud makeTorus(int nu, int nv, float R, float a) {
   return s;
 }
 
+// Random disks in a unit cube with mixed radii: most small, some medium, a few huge (the
+// neighbor search's hard case).
+inline SurfelCloud mixedDisks(int n, uint64_t seed) {
+  Rng rng(seed);
+  SurfelCloud s;
+  for (int i = 0; i < n; ++i) {
+    const float u = rng.uniform();
+    float r = rng.uniform(0.005f, 0.03f);
+    if (u > 0.9f) r = rng.uniform(0.05f, 0.2f);
+    if (u > 0.99f) r = rng.uniform(0.5f, 2.f);
+    pushSurfel(s, rng.uniform(), rng.uniform(), rng.uniform(), 0.f, 0.f, 1.f, r);
+  }
+  return s;
+}
+
 }  // namespace fas::test

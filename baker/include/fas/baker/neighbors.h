@@ -59,8 +59,7 @@ class SpatialHash {
 };
 
 // Neighbor lists of a whole cloud: the neighbors of i (without i itself) are
-// list[begin[i] .. begin[i] + count[i]), ascending. The lists are stored in a spatial order of
-// their owners (not necessarily i order). Symmetric by construction.
+// list[begin[i] .. begin[i] + count[i]), ascending. Symmetric by construction.
 struct NeighborLists {
   std::vector<uint64_t> begin;
   std::vector<uint32_t> count;
@@ -82,6 +81,8 @@ void buildNeighborLists(NeighborLists& out, const SurfelCloud& cloud, uint32_t t
 // The neighbor lists of the disks [0, count) among themselves, with `threads` workers; identical
 // for any count. Uses a static column grid (sorted once) instead of a SpatialHash: the cloud does
 // not change during the search, and contiguous runs are several times faster than hash chains.
+// The lists are those of queryAllNeighborsPacked (packed_neighbors.h), which the simplifier uses,
+// unpacked in owner order; this form holds 4 bytes per entry.
 void queryAllNeighbors(NeighborLists& out, const float* positions, const float* radii, size_t count,
                        uint32_t threads);
 

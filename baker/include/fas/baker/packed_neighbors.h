@@ -6,6 +6,7 @@
 // previous one minus one. Neighbors are spatially close and so, on real models, mostly close in
 // id: 1.07-1.74 bytes per entry instead of 4 (docs/algorithm.md "Performance and memory").
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -28,6 +29,17 @@ struct PackedNeighborLists {
 // Packs `lists` (taken over: its arrays are reused or freed) with `threads` workers (0: hardware
 // concurrency). The result is identical for any thread count.
 void packNeighborLists(PackedNeighborLists& out, NeighborLists&& lists, uint32_t threads);
+
+// The exact neighbor lists of the disks [0, count) among themselves (as queryAllNeighbors),
+// built packed without the unpacked lists of the whole set (on a dense scan, 60 entries per disk:
+// 240 B per disk unpacked, about 72 B packed): each disk's whole list is searched, sorted and
+// encoded into its chunk's block at once; the blocks are then copied into `bytes` in owner id
+// order, each freed once copied. Identical for any thread count.
+void queryAllNeighborsPacked(PackedNeighborLists& out, const float* positions, const float* radii, size_t count,
+                             uint32_t threads);
+
+// Appends the encoding of one list (`ids` ascending, none equal to `owner`) to `bytes`.
+void appendPackedList(std::vector<uint8_t>& bytes, uint32_t owner, const uint32_t* ids, uint32_t count);
 
 // ---- implementation ------------------------------------------------------------------------
 
