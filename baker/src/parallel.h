@@ -17,8 +17,8 @@ namespace fas {
 // them; `worker` in [0, workers) names the thread, for scratch memory of its own). Chunks are
 // handed out as threads free up, so uneven chunks balance; which thread runs a chunk varies
 // from run to run, so a chunk's result must depend on its range alone (for output that is the
-// same for any thread count). An exception (std::bad_alloc) stops
-// the handing out and is rethrown in the calling thread once every thread has stopped.
+// same for any thread count). An exception (std::bad_alloc) stops the handing out and is
+// rethrown in the calling thread once every thread has stopped.
 template <class Body>
 void forEachChunk(size_t count, size_t chunk_size, uint32_t workers, Body&& body) {
   const size_t chunks = chunk_size ? (count + chunk_size - 1) / chunk_size : 0;
