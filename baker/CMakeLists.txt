@@ -25,6 +25,7 @@ target_sources(fas_baker PRIVATE
   src/baselines.cpp
   src/neighbors.cpp
   src/packed_neighbors.cpp
+  src/reorder.cpp
   src/cost.cpp
   src/representative.cpp
   src/simplify.cpp

@@ -8,10 +8,12 @@
 // time per point against the smallest size's and against meshopt's, so that growth beyond
 // linear shows as a rising ratio.
 //
-// Usage: bench_scale [--points N,N,...] [--threads T] [--random-order]
+// Usage: bench_scale [--points N,N,...] [--threads T] [--random-order] [--no-reorder]
 // (default 250000,1000000,2000000 and all threads; 10M points take about 1.5 minutes and 2.5 GB
 // of heap here.) The points are in spatial order, as in a scan's file; --random-order keeps
 // the generator's order, where every neighbor read misses the cache once the arrays outgrow it.
+// bake() then finds the order incoherent and puts the surfels in Morton order after surfelize
+// (BakeConfig::reorder); --no-reorder bakes them in the order given.
 #include <meshoptimizer.h>
 
 #include <algorithm>
@@ -122,10 +124,12 @@ std::vector<size_t> parseSizes(const char* s) {
 int main(int argc, char** argv) {
   std::vector<size_t> sizes = {250000, 1000000, 2000000};
   uint32_t threads = 0;
-  bool random_order = false;
+  bool random_order = false, reorder = true;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--random-order")) {
       random_order = true;
+    } else if (!std::strcmp(argv[i], "--no-reorder")) {
+      reorder = false;
     } else if (!std::strcmp(argv[i], "--points") && i + 1 < argc) {
       sizes = parseSizes(argv[++i]);
     } else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
@@ -134,13 +138,15 @@ int main(int argc, char** argv) {
       sizes.clear();
     }
     if (sizes.empty()) {
-      std::fprintf(stderr, "usage: bench_scale [--points N,N,...] [--threads T] [--random-order]   (each N >= 1000)\n");
+      std::fprintf(stderr, "usage: bench_scale [--points N,N,...] [--threads T] [--random-order] [--no-reorder]   (each N >= 1000)\n");
       return 1;
     }
   }
   std::printf("bench_scale: a colored point set on a bumpy torus, baked whole (normals and radii estimated);\n"
-              "baseline meshopt_simplifyPoints to 10%% on the same positions; threads %u (0 = all); points %s\n",
-              threads, random_order ? "in random order" : "in spatial (Morton) order, as a scan's file");
+              "baseline meshopt_simplifyPoints to 10%% on the same positions; threads %u (0 = all); points %s;\n"
+              "surfels reordered by bake() when incoherent: %s\n",
+              threads, random_order ? "in random order" : "in spatial (Morton) order, as a scan's file",
+              reorder ? "yes (auto)" : "no (--no-reorder)");
   std::printf("%10s %9s %9s %9s %9s %9s %9s %11s %9s %10s %9s\n", "points", "surfelize", "neighbors", "costs",
               "collapse", "levels", "total s", "points/s", "heap B/pt", "x smallest", "x meshopt");
   double first_per_point = 0.0;
@@ -161,6 +167,7 @@ int main(int argc, char** argv) {
 
     fas::BakeConfig config = fas::defaultBakeConfig();
     config.threads = threads;
+    if (!reorder) config.reorder = fas::SpatialReorder::Never;
     fas::BakedAsset asset;
     fas::BakeStats stats;
     const size_t live0 = g_live.load();

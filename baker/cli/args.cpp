@@ -45,6 +45,10 @@ const char* bakeUsage() {
          "                     the plane of a merged disk: through the merged surfels' centers\n"
          "                     (default) or of their whole disks, which tilts less on noisy scans\n"
          "  --seed S           seed of the random choices, an unsigned integer (default 1)\n"
+         "  --reorder auto|always|never\n"
+         "                     put the surfels in spatial (Morton) order before simplifying: by\n"
+         "                     default only when the input's order is not spatially coherent (a\n"
+         "                     shuffled file), which costs 1.4-1.8x the memory and 1.5-1.7x the time\n"
          "  --threads T        worker threads, 0 = all cores (default 0); output does not depend on it\n"
          "  --compress         EXT_meshopt_compression + KHR_mesh_quantization (glTF outputs)\n"
          "  --texture PNG      texture image for an OBJ without .mtl\n"
@@ -159,7 +163,8 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
                              name == "--guard-release-below" || name == "--forced-merge-limit" ||
                              name == "--forced-merge-above" ||
                              name == "--seed" || name == "--threads" || name == "--texture" || name == "--report" ||
-                             name == "--viewpoint" || name == "--plane-fit" || name == "--normal-neighbors";
+                             name == "--viewpoint" || name == "--plane-fit" || name == "--normal-neighbors" ||
+                             name == "--reorder";
     const bool is_flag = name == "--compress" || name == "-q" || name == "--quiet" || name == "--json" ||
                          name == "--info" || name == "--points" || name == "-h" || name == "--help" || name == "--version";
     if (!takes_value && !is_flag) return fail("unknown option " + quoted(name));
@@ -234,6 +239,11 @@ ParseResult parseBakeArgs(int argc, const char* const* argv) {
       if (value == "centers") a.config.simplify.plane_of_disks = false;
       else if (value == "disks") a.config.simplify.plane_of_disks = true;
       else return fail("--plane-fit: expected \"centers\" or \"disks\", got " + quoted(value));
+    } else if (name == "--reorder") {
+      if (value == "auto") a.config.reorder = SpatialReorder::Auto;
+      else if (value == "always") a.config.reorder = SpatialReorder::Always;
+      else if (value == "never") a.config.reorder = SpatialReorder::Never;
+      else return fail("--reorder: expected \"auto\", \"always\" or \"never\", got " + quoted(value));
     } else if (name == "--seed") {
       uint64_t v = 0;
       if (!parseUnsigned(value, UINT64_MAX, v)) return fail("--seed: expected an unsigned integer, got " + quoted(value));

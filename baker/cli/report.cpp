@@ -121,11 +121,13 @@ std::string bakeReportJson(const ParsedArgs& a, const ReadReport& r, const BakeS
     o["viewpoint"] = "none";
   else
     o["viewpoint"] = nullptr;  // the file's, if it records one (surfelize.viewpoint_from_model)
+  o["reorder"] = c.reorder == SpatialReorder::Auto ? "auto" : c.reorder == SpatialReorder::Always ? "always" : "never";
   o["threads"] = c.threads;
   o["compress"] = c.compress;
   o["error_tolerance_px"] = c.levels.error_tolerance_px;
   o["reference_viewport_px"] = c.levels.reference_viewport_px;
   j["options"] = o;
+  j["order"] = {{"coherence", st.order_coherence}, {"reordered", st.reordered}};
 
   Json levels = Json::array();
   for (size_t l = 0; l < asset.levels.size(); ++l) {

@@ -240,6 +240,10 @@ void bakeImpl(BakedAsset& out, BakeStats& stats, const InputModel& model, InputM
   SurfelCloud cloud;
   surfelize(cloud, stats.surfelize, model, surfelize_options, context);
   if (release) *release = InputModel{};
+  stats.order_coherence = orderCoherence(cloud.positions.data(), cloud.radii.data(), cloud.size());
+  stats.reordered = config.reorder == SpatialReorder::Always ||
+                    (config.reorder == SpatialReorder::Auto && stats.order_coherence < kIncoherentOrderBelow);
+  if (stats.reordered) reorderSpatially(cloud);
   const auto t1 = Clock::now();
   SurfelHierarchy hierarchy;
   simplify(hierarchy, std::move(cloud), simplify_config, context, &stats.simplify);  // the leaves

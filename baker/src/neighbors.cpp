@@ -202,18 +202,25 @@ void spatialOrder(std::vector<uint32_t>& out, const float* positions, size_t n) 
     v = (v | v << 2) & 0x1249249249249249ull;
     return v;
   };
-  std::vector<uint64_t> key(n);
+  // (code, id) pairs sorted directly: an index sort reading the codes through the ids misses
+  // the cache on every comparison once the set outgrows it (a million points on a sphere in
+  // random order: 0.25 s against 0.13 s).
+  struct Keyed {
+    uint64_t code;
+    uint32_t id;
+  };
+  std::vector<Keyed> keyed(n);
   for (size_t i = 0; i < n; ++i) {
     uint64_t code = 0;
     for (int a = 0; a < 3; ++a) {
       const double t = (double(positions[3 * i + a]) - lo[a]) / extent;
       code |= spread(static_cast<uint64_t>(std::min(t, 1.0) * 2097151.0)) << a;
     }
-    // Morton code in the high bits would collide with the index; sort pairs instead.
-    key[i] = code;
+    keyed[i] = {code, static_cast<uint32_t>(i)};
   }
-  for (size_t i = 0; i < n; ++i) out[i] = static_cast<uint32_t>(i);
-  std::sort(out.begin(), out.end(), [&](uint32_t x, uint32_t y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
+  std::sort(keyed.begin(), keyed.end(),
+            [](const Keyed& x, const Keyed& y) { return x.code != y.code ? x.code < y.code : x.id < y.id; });
+  for (size_t i = 0; i < n; ++i) out[i] = keyed[i].id;
 }
 
 namespace {

@@ -6,7 +6,7 @@ target_sources(test_baker PRIVATE test_bake.cpp)
 # Surfelization and estimation.
 target_sources(test_baker PRIVATE test_surfelize.cpp test_texture.cpp test_knn.cpp test_normals.cpp test_radii.cpp)
 # The simplifier and its hierarchy.
-target_sources(test_baker PRIVATE test_neighbors.cpp test_packed_neighbors.cpp test_cost.cpp test_representative.cpp
+target_sources(test_baker PRIVATE test_neighbors.cpp test_packed_neighbors.cpp test_reorder.cpp test_cost.cpp test_representative.cpp
                                   test_simplify.cpp test_hierarchy_invariants.cpp)
 # Quality metrics, renderer, baselines.
 target_sources(test_baker PRIVATE test_metrics.cpp test_render.cpp test_baselines.cpp test_plot.cpp test_evaluate.cpp)

@@ -42,6 +42,7 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE_FALSE(r.args.config.surfelize.ignore_triangles);
     REQUIRE_FALSE(r.args.config.surfelize.has_viewpoint);
     REQUIRE(r.args.config.surfelize.use_model_viewpoint);  // a PCD depth frame's own
+    REQUIRE(r.args.config.reorder == fas::SpatialReorder::Auto);
   }
   SECTION("every flag maps onto the config, with a value after a space or '='") {
     const auto r = parse({"--levels=3", "--alpha", "0.25", "--coverage-guard=0", "--size-guard", "6.5", "--guard-release=0.25", "--guard-release-below", "0.3", "--forced-merge-limit=120", "--forced-merge-above", "0", "--order", "random", "--seed", "18446744073709551615",
@@ -74,6 +75,9 @@ TEST_CASE("parseBakeArgs") {
     REQUIRE(scan.args.config.surfelize.viewpoint[1] == -2.f);
     REQUIRE(scan.args.config.surfelize.viewpoint[2] == 300.f);
     REQUIRE_FALSE(parse({"--plane-fit", "centers", "a.ply", "b.glb"}).args.config.simplify.plane_of_disks);
+    REQUIRE(parse({"--reorder", "always", "a.ply", "b.glb"}).args.config.reorder == fas::SpatialReorder::Always);
+    REQUIRE(parse({"--reorder=never", "a.ply", "b.glb"}).args.config.reorder == fas::SpatialReorder::Never);
+    REQUIRE(parse({"--reorder", "auto", "a.ply", "b.glb"}).args.config.reorder == fas::SpatialReorder::Auto);
     // --points and --viewpoint change what is baked, so --info shows their estimates too.
     const auto info = parse({"--info", "--points", "--viewpoint=0,0,0", "in.obj"});
     REQUIRE(info.ok);
@@ -105,7 +109,7 @@ TEST_CASE("parseBakeArgs") {
              {"--forced-merge-limit", "-1"}, {"--forced-merge-limit", "181"}, {"--forced-merge-limit", "x"},
              {"--forced-merge-above", "1"}, {"--forced-merge-above", "-0.1"}, {"--forced-merge-above", "nan"},
              {"--alpha", "0x1p-2"}, {"--ratios", "1,,0.5"}, {"--ratios", "0.5,1"}, {"--ratios", "1,0"},
-             {"--order", "cost"}, {"--plane-fit", "disk"}, {"--plane-fit", ""}, {"--viewpoint", "1,2"},
+             {"--order", "cost"}, {"--reorder", "yes"}, {"--reorder", ""}, {"--plane-fit", "disk"}, {"--plane-fit", ""}, {"--viewpoint", "1,2"},
              {"--viewpoint", "1,2,3,4"}, {"--viewpoint", "1,,3"}, {"--viewpoint", "1,2,x"}, {"--viewpoint", "1,2,nan"},
              {"--viewpoint", "1,2,1e39"}, {"--viewpoint", ""}, {"--viewpoint", "None"}, {"--seed", "-3"}, {"--seed", "18446744073709551616"}, {"--threads", "99999"}}) {
       const auto r = parse({bad[0], bad[1], "a.ply", "b.glb"});

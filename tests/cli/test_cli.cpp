@@ -261,6 +261,9 @@ TEST_CASE("fas-bake bakes real models") {
     REQUIRE(j["hierarchy"]["first_forced_live"].get<uint64_t>() > 0);
     REQUIRE(j["hierarchy"]["first_forced_live"].get<uint64_t>() < 45428 / 5);
     REQUIRE(j["options"]["plane_fit"] == "centers");
+    REQUIRE(j["options"]["reorder"] == "auto");
+    REQUIRE(j["order"]["coherence"].get<double>() > 0.5);  // 0.618: a scan's order, kept
+    REQUIRE(j["order"]["reordered"] == false);
     REQUIRE(j["options"]["points"] == false);
     REQUIRE(j["options"]["viewpoint"].is_null());
     REQUIRE(j["hierarchy"]["narrowed_merges"].get<uint64_t>() <= j["hierarchy"]["forced_merges"].get<uint64_t>());
@@ -287,6 +290,15 @@ TEST_CASE("fas-bake bakes real models") {
     REQUIRE(runBake({"-q", "--coverage-guard", "0", sven, dir + "/paper.glb", "--report", dir + "/paper.json"}, dir).code == 0);
     REQUIRE(slurp(dir + "/guarded.glb") != slurp(dir + "/paper.glb"));
     REQUIRE(nlohmann::json::parse(slurp(dir + "/paper.json"))["options"]["coverage_guard_deg"] == 0.0);
+  }
+  SECTION("--reorder always bakes the surfels in Morton order: another valid forest, reported") {
+    REQUIRE(runBake({"-q", sven, dir + "/own.glb"}, dir).code == 0);
+    REQUIRE(runBake({"-q", "--reorder", "always", sven, dir + "/morton.glb", "--report", dir + "/morton.json"}, dir).code == 0);
+    checkBakedAsset(dir + "/morton.glb", 5, false);
+    REQUIRE(slurp(dir + "/own.glb") != slurp(dir + "/morton.glb"));
+    const auto j = nlohmann::json::parse(slurp(dir + "/morton.json"));
+    REQUIRE(j["options"]["reorder"] == "always");
+    REQUIRE(j["order"]["reordered"] == true);
   }
   SECTION("--compress writes a smaller GLB that reads back within the quantization step") {
     REQUIRE(runBake({"-q", sven, dir + "/plain.glb"}, dir).code == 0);

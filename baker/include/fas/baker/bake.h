@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "fas/baker/context.h"
+#include "fas/baker/reorder.h"
 #include "fas/baker/simplify.h"
 #include "fas/baker/surfelize.h"
 #include "fas/data/asset.h"
@@ -97,6 +98,11 @@ struct BakeConfig {
   // [Limit] >= 0; 0 = hardware concurrency. [Units] threads. Overrides surfelize.threads and
   // simplify.threads in bake(). The output does not depend on it.
   uint32_t threads = 0;
+  // Whether the surfels are put in Morton order before the simplifier (reorder.h): by default
+  // only when the input's order is not spatially coherent (a shuffled file), which costs the
+  // simplifier 1.4-1.8x the memory and twice the time (2M and 10M shuffled points). The data
+  // folder's models are coherent and baked in their own order.
+  SpatialReorder reorder = SpatialReorder::Auto;
 };
 
 // Defaults: defaultSimplifyConfig(), SurfelizeOptions{}, defaultLevelConfig(), no compression,
@@ -111,12 +117,14 @@ struct BakeStats {
   double seconds_simplify = 0.0;   // [Units] s
   double seconds_levels = 0.0;     // [Units] s
   uint64_t hierarchy_nodes = 0;
+  double order_coherence = 1.0;    // orderCoherence() of the surfelized input, in [0, 1]
+  bool reordered = false;          // the surfels were put in Morton order (BakeConfig::reorder)
 };
 
-// The whole baker: surfelize(model) -> simplify -> buildBakedAsset(config.levels). The model
-// must have at least one vertex with finite positions (the readers guarantee finiteness; the
-// CLI rejects empty inputs). Progress stages: "surfelize", "neighbors", "costs", "simplify",
-// "levels".
+// The whole baker: surfelize(model) -> reorder (config.reorder) -> simplify ->
+// buildBakedAsset(config.levels). The model must have at least one vertex with finite positions
+// (the readers guarantee finiteness; the CLI rejects empty inputs). Progress stages:
+// "surfelize", "neighbors", "costs", "simplify", "levels".
 // Deterministic for any config.threads.
 void bake(BakedAsset& out, BakeStats& stats, const InputModel& model, const BakeConfig& config,
           const Context* context = nullptr);
