@@ -11,12 +11,16 @@
 #include "fas/baker/normals.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cassert>
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <thread>
 #include <vector>
 
 #include "fas/baker/knn.h"
+#include "parallel.h"
 
 namespace fas {
 namespace {
@@ -72,6 +76,35 @@ uint32_t findRoot(std::vector<uint32_t>& parent, uint32_t x) {
   return x;
 }
 
+void prefetch(const void* address) {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(address);
+#else
+  (void)address;
+#endif
+}
+
+// Sorts distinct keys on up to `threads` threads: split at a sampled median, the two sides
+// sorted concurrently. Distinct keys have one sorted order, so the result is the same for any
+// thread count; no memory beyond the keys.
+void sortDistinctKeys(uint64_t* first, uint64_t* last, uint32_t threads) {
+  const size_t n = size_t(last - first);
+  if (threads < 2 || n < (size_t(1) << 16)) {
+    std::sort(first, last);
+    return;
+  }
+  uint64_t sample[255];
+  for (size_t s = 0; s < 255; ++s) sample[s] = first[n * (2 * s + 1) / 510];
+  std::nth_element(sample, sample + 127, sample + 255);
+  const uint64_t pivot = sample[127];
+  uint64_t* middle = std::partition(first, last, [pivot](uint64_t key) { return key < pivot; });
+  const uint32_t left = threads / 2;
+  forEachChunk(2, 1, 2, [&](uint32_t, size_t side, size_t, size_t) {
+    if (side == 0) sortDistinctKeys(first, middle, left);
+    else sortDistinctKeys(middle, last, threads - left);
+  });
+}
+
 float dot3(const float* a, const float* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 void flip(float* n) {
@@ -119,15 +152,23 @@ Pca pcaNormal(float out[3], const float* positions, size_t i, const uint32_t* nb
 
 uint64_t estimateNormals(float* normals, const float* positions, size_t count,
                          const uint32_t* neighbors, uint32_t row, uint32_t k,
-                         const uint8_t* estimate, uint64_t* exactly_planar) {
+                         const uint8_t* estimate, uint64_t* exactly_planar, uint32_t threads) {
   assert(k <= row);
-  uint64_t degenerate = 0, flat = 0;
-  for (size_t i = 0; i < count; ++i) {
-    if (estimate && !estimate[i]) continue;
-    const Pca r = pcaNormal(normals + 3 * i, positions, i, neighbors + i * row, k);
-    degenerate += r == Pca::kDegenerate;
-    flat += r == Pca::kExactlyPlanar;
-  }
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  // Each point's normal depends on its own row alone; the counts are sums, so any split and
+  // any thread count give the same result.
+  std::atomic<uint64_t> degenerate{0}, flat{0};
+  forEachChunk(count, 16384, threads, [&](uint32_t, size_t, size_t begin, size_t end) {
+    uint64_t chunk_degenerate = 0, chunk_flat = 0;
+    for (size_t i = begin; i < end; ++i) {
+      if (estimate && !estimate[i]) continue;
+      const Pca r = pcaNormal(normals + 3 * i, positions, i, neighbors + i * row, k);
+      chunk_degenerate += r == Pca::kDegenerate;
+      chunk_flat += r == Pca::kExactlyPlanar;
+    }
+    degenerate += chunk_degenerate;
+    flat += chunk_flat;
+  });
   if (exactly_planar) *exactly_planar = flat;
   return degenerate;
 }
@@ -147,8 +188,9 @@ uint64_t reestimateNormals(float* normals, const float* positions, size_t count,
 
 uint64_t orientNormals(float* normals, const float* positions, size_t count,
                        const uint32_t* neighbors, uint32_t row, uint32_t k,
-                       const uint8_t* fixed, const float* viewpoint) {
+                       const uint8_t* fixed, const float* viewpoint, uint32_t threads) {
   assert(k <= row);
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   if (viewpoint) {
     for (size_t i = 0; i < count; ++i) {
       if (fixed && fixed[i]) continue;
@@ -166,35 +208,47 @@ uint64_t orientNormals(float* normals, const float* positions, size_t count,
   // does not list it (asymmetric k-NN). The edges are marked (a bit per k-NN entry) and counted
   // first, so that the keys take 8 bytes per edge (about 0.6 k per point) rather than per k-NN
   // entry: they are the estimation's memory peak.
+  // Chunks of points start on a word of `is_edge` (kChunk is a multiple of 64), and each
+  // writes its keys at its own offset: the keys come out in the same order for any thread count.
+  constexpr size_t kChunk = 16384;
+  const size_t chunks = (count + kChunk - 1) / kChunk;
   std::vector<uint64_t> is_edge((count * k + 63) / 64, 0);
-  size_t edges = 0;
-  for (size_t i = 0; i < count; ++i)
-    for (uint32_t j = 0; j < k; ++j) {
-      const uint32_t other = neighbors[i * row + j];
-      if (other == kNoPoint || other == i) continue;
-      if (other < i) {
-        const uint32_t* back = neighbors + size_t(other) * row;
-        if (std::find(back, back + k, uint32_t(i)) != back + k) continue;
+  std::vector<size_t> chunk_start(chunks + 1, 0);
+  forEachChunk(count, kChunk, threads, [&](uint32_t, size_t c, size_t begin, size_t end) {
+    size_t found = 0;
+    for (size_t i = begin; i < end; ++i)
+      for (uint32_t j = 0; j < k; ++j) {
+        const uint32_t other = neighbors[i * row + j];
+        if (other == kNoPoint || other == i) continue;
+        if (other < i) {
+          const uint32_t* back = neighbors + size_t(other) * row;
+          if (std::find(back, back + k, uint32_t(i)) != back + k) continue;
+        }
+        const size_t entry = i * k + j;
+        is_edge[entry / 64] |= uint64_t(1) << (entry % 64);
+        ++found;
       }
-      const size_t entry = i * k + j;
-      is_edge[entry / 64] |= uint64_t(1) << (entry % 64);
-      ++edges;
-    }
-  std::vector<uint64_t> keys;
-  keys.reserve(edges);
-  for (size_t i = 0; i < count; ++i)
-    for (uint32_t j = 0; j < k; ++j) {
-      const size_t entry = i * k + j;
-      if (!((is_edge[entry / 64] >> (entry % 64)) & 1)) continue;
-      const uint32_t other = neighbors[i * row + j];
-      float w = 1.f - std::fabs(dot3(normals + 3 * i, normals + 3 * size_t(other)));
-      w = std::max(w, 0.f);
-      uint32_t bits;
-      std::memcpy(&bits, &w, 4);
-      keys.push_back((uint64_t(bits) << 32) | uint64_t(i * row + j));
-    }
+    chunk_start[c + 1] = found;
+  });
+  for (size_t c = 0; c < chunks; ++c) chunk_start[c + 1] += chunk_start[c];
+  const size_t edges = chunk_start[chunks];
+  std::unique_ptr<uint64_t[]> keys(new uint64_t[edges]);  // every key written below
+  forEachChunk(count, kChunk, threads, [&](uint32_t, size_t c, size_t begin, size_t end) {
+    size_t out = chunk_start[c];
+    for (size_t i = begin; i < end; ++i)
+      for (uint32_t j = 0; j < k; ++j) {
+        const size_t entry = i * k + j;
+        if (!((is_edge[entry / 64] >> (entry % 64)) & 1)) continue;
+        const uint32_t other = neighbors[i * row + j];
+        float w = 1.f - std::fabs(dot3(normals + 3 * i, normals + 3 * size_t(other)));
+        w = std::max(w, 0.f);
+        uint32_t bits;
+        std::memcpy(&bits, &w, 4);
+        keys[out++] = (uint64_t(bits) << 32) | uint64_t(i * row + j);
+      }
+  });
   std::vector<uint64_t>().swap(is_edge);
-  std::sort(keys.begin(), keys.end());
+  sortDistinctKeys(keys.get(), keys.get() + edges, threads);
 
   std::vector<uint32_t> parent(count);
   for (size_t i = 0; i < count; ++i) parent[i] = uint32_t(i);
@@ -202,8 +256,18 @@ uint64_t orientNormals(float* normals, const float* positions, size_t count,
   std::vector<uint32_t> tree_a, tree_b;
   tree_a.reserve(count);
   tree_b.reserve(count);
-  for (uint64_t key : keys) {
-    const uint32_t e = uint32_t(key & 0xffffffffu);
+  // The keys are in weight order, so each edge's neighbor entry and union-find records are
+  // random reads: they are prefetched a few edges ahead (the loop's time on a 2M-point set
+  // was mostly those misses).
+  constexpr size_t kAhead = 16;
+  for (size_t q = 0; q < edges; ++q) {
+    if (q + kAhead < edges) {
+      const uint32_t ahead = uint32_t(keys[q + kAhead] & 0xffffffffu);
+      prefetch(neighbors + ahead);
+      prefetch(parent.data() + ahead / row);
+    }
+    if (q + kAhead / 2 < edges) prefetch(parent.data() + neighbors[uint32_t(keys[q + kAhead / 2] & 0xffffffffu)]);
+    const uint32_t e = uint32_t(keys[q] & 0xffffffffu);
     const uint32_t a = e / row, b = neighbors[e];
     const uint32_t ra = findRoot(parent, a), rb = findRoot(parent, b);
     if (ra == rb) continue;
@@ -211,7 +275,7 @@ uint64_t orientNormals(float* normals, const float* positions, size_t count,
     tree_a.push_back(a);
     tree_b.push_back(b);
   }
-  std::vector<uint64_t>().swap(keys);
+  keys.reset();
 
   std::vector<uint32_t> offset(count + 1, 0), adjacency(2 * tree_a.size());
   for (size_t e = 0; e < tree_a.size(); ++e) {

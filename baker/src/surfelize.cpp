@@ -262,7 +262,8 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
       // when radius_neighbors is larger).
       uint32_t nk = std::min(options.normal_neighbors, row);
       report.normals_degenerate = estimateNormals(out.normals.data(), out.positions.data(), n, neighbors.data(),
-                                                  row, nk, estimate_normal.data(), &report.normals_exactly_planar);
+                                                  row, nk, estimate_normal.data(), &report.normals_exactly_planar,
+                                                  options.threads);
       // A quarter or more exactly flat: the points are flat sample for sample. Either they are
       // (a synthetic plane) or their coordinates are quantized, and then those normals are the
       // depth steps' (the office scan: 84% at k = 16, 47% at 48).
@@ -275,7 +276,8 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
         row = knnAll(neighbors, nullptr, tree, std::max(wide, k), options.threads);
         nk = std::min(wide, row);
         report.normals_degenerate = estimateNormals(out.normals.data(), out.positions.data(), n, neighbors.data(),
-                                                    row, nk, estimate_normal.data(), &report.normals_exactly_planar);
+                                                    row, nk, estimate_normal.data(), &report.normals_exactly_planar,
+                                                    options.threads);
         report.notes.push_back(std::to_string(flat) + " of " + std::to_string(normals_to_estimate) +
                                " estimated normals (k = " + std::to_string(narrow) +
                                ") came from exactly flat neighborhoods, as quantized depth (a depth camera) gives: "
@@ -319,7 +321,8 @@ void surfelizePoints(SurfelCloud& out, SurfelizeReport& report, const InputModel
       const float* viewpoint = options.has_viewpoint ? options.viewpoint : from_model ? model.viewpoint : nullptr;
       report.viewpoint_from_model = from_model;
       report.orientation_components = orientNormals(out.normals.data(), out.positions.data(), n, neighbors.data(),
-                                                    row, nk, all_free ? nullptr : estimate_normal.data(), viewpoint);
+                                                    row, nk, all_free ? nullptr : estimate_normal.data(), viewpoint,
+                                                    options.threads);
       std::string note = given_normals ? std::to_string(normals_to_estimate) +
                                              " zero or invalid normals re-estimated"
                                        : std::string("normals estimated");

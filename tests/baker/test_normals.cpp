@@ -222,6 +222,58 @@ TEST_CASE("orientNormals") {
   }
 }
 
+TEST_CASE("estimateNormals and orientNormals do not depend on the thread count") {
+  // 40,000 points: three chunks of 16,384 points and about 400,000 edge keys, so the keys are
+  // built in parallel and sorted in two halves; every 7th normal fixed, every 5th left out of
+  // the estimate.
+  const std::vector<float> p = torusPoints(40000, 1.f, 0.35f, 0.002f, 31);
+  const size_t n = p.size() / 3;
+  fas::KdTree tree;
+  tree.build(p.data(), n);
+  std::vector<uint32_t> nbr;
+  const uint32_t row = fas::knnAll(nbr, nullptr, tree, 16);
+  std::vector<uint8_t> estimate(n, 1), fixed(n, 0);
+  std::vector<float> given(p.size(), 0.f);
+  for (size_t i = 0; i < n; i += 5) estimate[i] = 0;
+  for (size_t i = 0; i < n; i += 7) {
+    fixed[i] = 1;
+    estimate[i] = 0;
+    for (int d = 0; d < 3; ++d) given[3 * i + d] = d == 2 ? 1.f : 0.f;
+  }
+  struct Result {
+    std::vector<float> free_normals, seeded_normals;
+    uint64_t degenerate = 0, flat = 0, components = 0;
+  };
+  auto run = [&](uint32_t threads) {
+    Result r;
+    r.free_normals.assign(p.size(), 0.f);
+    r.degenerate = fas::estimateNormals(r.free_normals.data(), p.data(), n, nbr.data(), row, row, nullptr, &r.flat,
+                                        threads);
+    r.components = fas::orientNormals(r.free_normals.data(), p.data(), n, nbr.data(), row, row, nullptr, nullptr,
+                                      threads);
+    r.seeded_normals = given;
+    fas::estimateNormals(r.seeded_normals.data(), p.data(), n, nbr.data(), row, row, estimate.data(), nullptr, threads);
+    fas::orientNormals(r.seeded_normals.data(), p.data(), n, nbr.data(), row, row, fixed.data(), nullptr, threads);
+    return r;
+  };
+  const Result one = run(1);
+  REQUIRE(one.components == 1);
+  REQUIRE(one.degenerate == 0);
+  double mean_deg = 0.0;
+  size_t inward = 0;
+  compare(mean_deg, inward, one.free_normals, torusReference(p, 1.f));
+  REQUIRE(inward == 0);
+  for (const uint32_t threads : {2u, 3u}) {
+    CAPTURE(threads);
+    const Result other = run(threads);
+    REQUIRE(other.free_normals == one.free_normals);
+    REQUIRE(other.seeded_normals == one.seeded_normals);
+    REQUIRE(other.degenerate == one.degenerate);
+    REQUIRE(other.flat == one.flat);
+    REQUIRE(other.components == one.components);
+  }
+}
+
 TEST_CASE("surfelize point normals") {
   const float c[3] = {0, 0, 0};
   const std::vector<float> p = spherePoints(4000, 0.f, 31, c);

@@ -32,9 +32,10 @@ class KdTree;
 // that flat over k + 1 points unless its coordinates are quantized: a depth camera's depth
 // steps make the nearest points one flat step, whose normal is the sensor's axis.
 inline constexpr double kExactlyPlanar = 1e-10;
+// Identical for any `threads` (0 = hardware concurrency).
 uint64_t estimateNormals(float* normals, const float* positions, size_t count,
                          const uint32_t* neighbors, uint32_t row, uint32_t k,
-                         const uint8_t* estimate, uint64_t* exactly_planar = nullptr);
+                         const uint8_t* estimate, uint64_t* exactly_planar = nullptr, uint32_t threads = 0);
 
 // Estimates again, from their k nearest neighbors in `tree` (built on `positions`), the normals
 // of the points with redo[i] != 0, one point at a time (knnEach: no neighbor table). Afterwards
@@ -47,8 +48,9 @@ uint64_t reestimateNormals(float* normals, const float* positions, size_t count,
 // Flips the free normals (fixed[i] == 0; fixed null: all free) for a consistent orientation,
 // as described above, over the graph of the first k of `row` neighbors per point. `viewpoint` null: propagation. Returns the number of spanning trees
 // (connected components of the k-NN graph), 0 with a viewpoint.
+// Identical for any `threads` (0 = hardware concurrency).
 uint64_t orientNormals(float* normals, const float* positions, size_t count,
                        const uint32_t* neighbors, uint32_t row, uint32_t k,
-                       const uint8_t* fixed, const float* viewpoint);
+                       const uint8_t* fixed, const float* viewpoint, uint32_t threads = 0);
 
 }  // namespace fas
