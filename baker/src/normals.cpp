@@ -257,9 +257,9 @@ uint64_t orientNormals(float* normals, const float* positions, size_t count,
   tree_a.reserve(count);
   tree_b.reserve(count);
   // The keys are in weight order, so each edge's neighbor entry and union-find records are
-  // random reads: they are prefetched a few edges ahead (the loop's time on a 2M-point set
-  // was mostly those misses).
-  constexpr size_t kAhead = 16;
+  // random reads: they are prefetched 32 edges ahead (the loop's time on a 2M-point set was
+  // mostly those misses; 16 ahead left the orientation 4% slower, 64 the same as 32).
+  constexpr size_t kAhead = 32;
   for (size_t q = 0; q < edges; ++q) {
     if (q + kAhead < edges) {
       const uint32_t ahead = uint32_t(keys[q + kAhead] & 0xffffffffu);
