@@ -16,10 +16,10 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
-#include <thread>
 #include <vector>
 
 #include "fas/baker/knn.h"
+#include "fas/baker/neighbors.h"
 #include "parallel.h"
 
 namespace fas {
@@ -154,7 +154,7 @@ uint64_t estimateNormals(float* normals, const float* positions, size_t count,
                          const uint32_t* neighbors, uint32_t row, uint32_t k,
                          const uint8_t* estimate, uint64_t* exactly_planar, uint32_t threads) {
   assert(k <= row);
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = resolveThreadCount(threads);
   // Each point's normal depends on its own row alone; the counts are sums, so any split and
   // any thread count give the same result.
   std::atomic<uint64_t> degenerate{0}, flat{0};
@@ -190,7 +190,7 @@ uint64_t orientNormals(float* normals, const float* positions, size_t count,
                        const uint32_t* neighbors, uint32_t row, uint32_t k,
                        const uint8_t* fixed, const float* viewpoint, uint32_t threads) {
   assert(k <= row);
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = resolveThreadCount(threads);
   if (viewpoint) {
     for (size_t i = 0; i < count; ++i) {
       if (fixed && fixed[i]) continue;
