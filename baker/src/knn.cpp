@@ -9,41 +9,53 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <thread>
 
 namespace fas {
 namespace {
 
-struct Candidate {
-  float d2;
-  uint32_t index;
-};
-
-inline bool before(float d2a, uint32_t ia, float d2b, uint32_t ib) {
-  return d2a < d2b || (d2a == d2b && ia < ib);
+// A candidate as one 64-bit key: the squared distance's float bits above the index. A squared
+// distance is a sum of squares of finite numbers, so never negative or NaN, and for such floats
+// the bits order as the values do: comparing keys compares (squared distance, index) in
+// lexicographic order, one integer compare instead of two float compares and an index compare.
+inline uint64_t candidateKey(float d2, uint32_t index) {
+  uint32_t bits;
+  std::memcpy(&bits, &d2, sizeof bits);
+  return (uint64_t(bits) << 32) | index;
 }
+inline float keyDistance2(uint64_t key) {
+  const uint32_t bits = uint32_t(key >> 32);
+  float d2;
+  std::memcpy(&d2, &bits, sizeof d2);
+  return d2;
+}
+inline uint32_t keyIndex(uint64_t key) { return uint32_t(key); }
 
-// A sorted array of the best k so far. k is small (8..64): insertion beats a heap (and a binary
-// search with one move, and a buffer cut by nth_element: both measured slower at k = 16 and 48).
+// A sorted array of the best k so far. Insertion beats a heap (and a binary search with one
+// move, and a buffer cut by nth_element: measured slower at k = 16 and 48; a heap also at
+// k = 144, and gathering every point within the bound for a counting sort on the distance
+// took 1.6x as long at k = 16).
 // `limit`: a squared distance known to hold k candidates, farther ones are not kept even while
 // fewer than k are.
 struct Best {
-  Candidate* items;
+  uint64_t* items;
   uint32_t k;
   float limit = INFINITY;
   uint32_t size = 0;
 
-  float bound() const { return size < k ? limit : items[size - 1].d2; }
+  float bound() const { return size < k ? limit : keyDistance2(items[size - 1]); }
 
   void offer(float d2, uint32_t index) {
-    if (size < k ? d2 > limit : !before(d2, index, items[k - 1].d2, items[k - 1].index)) return;
+    const uint64_t key = candidateKey(d2, index);
+    if (size < k ? d2 > limit : key >= items[k - 1]) return;
     uint32_t pos = size < k ? size++ : k - 1;
-    while (pos > 0 && before(d2, index, items[pos - 1].d2, items[pos - 1].index)) {
+    while (pos > 0 && key < items[pos - 1]) {
       items[pos] = items[pos - 1];
       --pos;
     }
-    items[pos] = {d2, index};
+    items[pos] = key;
   }
 };
 
@@ -108,9 +120,9 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
   if (k == 0 || nodes_.empty()) return 0;
   constexpr uint32_t kStackDepth = 64;
   // Candidates live in a small local buffer for the common k; larger k use a heap vector.
-  Candidate local[64];
-  std::vector<Candidate> heap_items;
-  Candidate* items = local;
+  uint64_t local[64];
+  std::vector<uint64_t> heap_items;
+  uint64_t* items = local;
   if (k > 64) {
     heap_items.resize(k);
     items = heap_items.data();
@@ -137,7 +149,7 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
     const Node& node = nodes_[item.node];
     // A subtree at the k-th distance can only contribute by index; skip it when all its indices
     // are higher than the current k-th candidate's.
-    if (best.size == k && item.d2 >= bound && node.min_index > items[k - 1].index) continue;
+    if (best.size == k && item.d2 >= bound && node.min_index > keyIndex(items[k - 1])) continue;
     if (node.axis == 3) {
       for (uint32_t i = node.begin; i < node.end; ++i) {
         const uint32_t index = order_[i];
@@ -166,8 +178,8 @@ uint32_t KdTree::nearest(uint32_t* out_indices, float* out_dist2, const float qu
     stack[top++] = near_item;
   }
   for (uint32_t i = 0; i < best.size; ++i) {
-    out_indices[i] = items[i].index;
-    if (out_dist2) out_dist2[i] = items[i].d2;
+    out_indices[i] = keyIndex(items[i]);
+    if (out_dist2) out_dist2[i] = keyDistance2(items[i]);
   }
   return best.size;
 }

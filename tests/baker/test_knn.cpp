@@ -40,7 +40,7 @@ TEST_CASE("knnAll") {
   SECTION("neighbors equal brute force, ties broken by index") {
     // Every point: each query's search starts from a bound taken from the one before it.
     for (bool quantized : {false, true})
-      for (uint32_t want : {12u, 48u}) {
+      for (uint32_t want : {12u, 48u, 144u}) {  // 144: past the local buffer (the widened normals)
         const std::vector<float> p = randomPoints(1500, quantized ? 7 : 8, quantized);
         fas::KdTree tree;
         tree.build(p.data(), 1500);
