@@ -8,11 +8,13 @@
 // Hierarchies: a synthetic 10M-leaf binary hierarchy over a height-field grid (built here);
 // when the data folder is present, Igea as paper-style surfels (~1.07M, 4 per triangle) baked
 // in-process (surfelize + simplify + buildBakedAsset: the real collapse hierarchy) or, with
-// --kd-igea, a kd-split binary hierarchy over the same surfels (fast stand-in); and any baked
-// asset given with --asset (read with the formats asset reader).
+// --kd-igea, a kd-split binary hierarchy over the same surfels (fast stand-in); with
+// --baked-torus N, bench_scale's torus of N points baked in-process as fas-bake bakes it (a
+// collapse hierarchy of any size, from the real baker: 10M points take about 75 s and 2.3 GB);
+// and any baked asset given with --asset (read with the formats asset reader).
 //
 // Usage: bench_runtime [--leaves N] [--cuts N,N,...] [--kernel avx512|avx2|scalar] [--no-igea] [--kd-igea]
-//                      [--huge-pages] [--data DIR] [--asset FILE]
+//                      [--baked-torus N] [--huge-pages] [--data DIR] [--asset FILE]
 // (--cuts: the cut sizes to time, default 10000,100000,300000,1000000; --kernel: the widest
 // selection kernel to use, default the widest the CPU has; --huge-pages: the hierarchy and the
 // buffers on 2 MB pages, as an engine can put them)
@@ -45,6 +47,7 @@
 #include "fas/baker/bake.h"
 #include "fas/baker/simplify.h"
 #define FAS_BENCH_HAS_BAKE 1
+#include "torus.h"
 #endif
 #if __has_include("fas/formats/asset_reader.h")
 #include "fas/formats/asset_reader.h"
@@ -525,6 +528,7 @@ void benchView(const char* name, const HierarchyView& v, const std::vector<uint3
 int main(int argc, char** argv) {
   uint64_t leaves = 10'000'000;
   bool igea = true, kd_igea = false;
+  size_t torus_points = 0;
   std::string asset_path;
   std::string data_dir = FAS_DATA_DIR;
   std::vector<uint32_t> cuts = {10'000, 100'000, 300'000, 1'000'000};
@@ -540,10 +544,12 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--no-igea")) igea = false;
     else if (!std::strcmp(argv[i], "--huge-pages")) g_huge_pages = true;
     else if (!std::strcmp(argv[i], "--kd-igea")) kd_igea = true;
+    else if (!std::strcmp(argv[i], "--baked-torus") && i + 1 < argc && std::strtoull(argv[i + 1], nullptr, 10) >= 1000)
+      torus_points = size_t(std::strtoull(argv[++i], nullptr, 10));
     else if (!std::strcmp(argv[i], "--asset") && i + 1 < argc) asset_path = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data_dir = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_runtime [--leaves N] [--cuts N,N,...] [--kernel avx512|avx2|scalar] [--no-igea] [--kd-igea] [--huge-pages] [--data DIR] [--asset FILE]\n");
+      std::fprintf(stderr, "usage: bench_runtime [--leaves N] [--cuts N,N,...] [--kernel avx512|avx2|scalar] [--no-igea] [--kd-igea] [--baked-torus N (>= 1000)] [--huge-pages] [--data DIR] [--asset FILE]\n");
       return 1;
     }
   }
@@ -562,6 +568,27 @@ int main(int argc, char** argv) {
                 double(h.nodeCount()) * 36.0 / 1e6);
     const float center[3] = {side * 0.5f, side * 0.5f, 0.f};
     benchHierarchy("synthetic grid", h.view(), center, float(side), cuts);
+  }
+  if (torus_points > 0) {
+#ifdef FAS_BENCH_HAS_BAKE
+    // In spatial order, as a scan's file is; bake() as fas-bake runs it (normals and radii
+    // estimated, the full hierarchy, five levels).
+    fas::InputModel model = fas::bench::makeTorus(torus_points);
+    fas::bench::sortSpatially(model);
+    fas::BakedAsset baked;
+    fas::BakeStats stats;
+    const auto a = Clock::now();
+    fas::bake(baked, stats, std::move(model), fas::defaultBakeConfig());
+    std::printf("\ntorus: %zu points baked in-process (%.1f s): %llu nodes, %llu collapses\n", torus_points,
+                seconds(a, Clock::now()), (unsigned long long)stats.hierarchy_nodes,
+                (unsigned long long)stats.simplify.collapses);
+    std::vector<float> le;
+    std::vector<uint32_t> ls;
+    benchView("baked torus, the collapse hierarchy", viewOf(baked, le, ls), cuts);
+#else
+    std::printf("\n--baked-torus: the bake pipeline is not in this build\n");
+    return 2;
+#endif
   }
   if (igea) {
     const std::string path = data_dir + "/igea/igea.ply";
