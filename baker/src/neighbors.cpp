@@ -21,6 +21,7 @@
 #include "fas/baker/packed_neighbors.h"
 #include "overlap.h"
 #include "parallel.h"
+#include "sort_ids.h"
 
 namespace fas {
 
@@ -457,6 +458,7 @@ void queryAllNeighborsPacked(PackedNeighborLists& out, const float* positions, c
     std::vector<size_t> first, fill;       // per owner: its entries in `ids`
     std::vector<uint32_t> ids;             // the entries grouped by owner, as ids
     std::vector<uint8_t> encoded;          // the chunk's lists, encoded
+    std::vector<uint32_t> sort_scratch;    // sortIds' merge buffer
   };
   std::vector<Scratch> scratch(workers);
   // out.begin holds each list's length in bytes until the copy.
@@ -483,7 +485,7 @@ void queryAllNeighborsPacked(PackedNeighborLists& out, const float* positions, c
     for (size_t k = begin; k < end; ++k) {
       uint32_t* const list = s.ids.data() + s.first[k - begin];
       const uint32_t count = static_cast<uint32_t>(s.first[k - begin + 1] - s.first[k - begin]);
-      std::sort(list, list + count);
+      sortIds(list, count, s.sort_scratch);
       const uint32_t i = grid.idAt(k);
       const size_t before = s.encoded.size();
       out.count[i] = count;
