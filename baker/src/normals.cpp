@@ -21,6 +21,7 @@
 #include "fas/baker/knn.h"
 #include "fas/baker/neighbors.h"
 #include "parallel.h"
+#include "sort_ids.h"
 
 namespace fas {
 namespace {
@@ -90,7 +91,7 @@ void prefetch(const void* address) {
 void sortDistinctKeys(uint64_t* first, uint64_t* last, uint32_t threads) {
   const size_t n = size_t(last - first);
   if (threads < 2 || n < (size_t(1) << 16)) {
-    std::sort(first, last);
+    sortKeys(first, last);
     return;
   }
   uint64_t sample[255];

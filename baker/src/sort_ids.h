@@ -1,11 +1,16 @@
 #pragma once
-// Ascending sort of small arrays of 32-bit ids (neighbor lists, a collapse's union of lists)
-// without data-dependent branches. Which of two neighbor ids is smaller is a coin toss, so
-// std::sort mispredicts about every other comparison: on random lists of 17 / 62 / 200 ids it
-// took 212 / 1,202 / 5,068 ns on this machine, this sort 88 / 505 / 2,287 (blocks of eight by a
-// sorting network of compare-exchanges, which compile to conditional moves, then merges that
-// advance by the comparison's value instead of branching on it). Internal: not installed.
+// Sorts for the baker's hot paths, each giving std::sort's result. Internal: not installed.
+//
+// sortIds: small arrays of 32-bit ids (neighbor lists) without data-dependent branches. Which
+// of two neighbor ids is smaller is a coin toss, so std::sort mispredicts about every other
+// comparison: on random lists of 17 / 62 / 200 ids it took 212 / 1,202 / 5,068 ns on this
+// machine, this sort 88 / 505 / 2,287 (blocks of eight by a sorting network of
+// compare-exchanges, which compile to conditional moves, then merges that advance by the
+// comparison's value instead of branching on it).
+//
+// sortKeys: large arrays of 64-bit keys (the normal orientation's edge keys) by radix, in place.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <utility>
@@ -75,6 +80,41 @@ inline void sortIds(uint32_t* v, size_t n, uint32_t* scratch) {
 inline void sortIds(uint32_t* v, size_t n, std::vector<uint32_t>& scratch) {
   if (n > 8 && scratch.size() < n) scratch.resize(n);
   sortIds(v, n, scratch.data());
+}
+
+// Ascending sort of 64-bit keys in place: a most-significant-digit radix sort (American flag
+// sort: a count of the byte at `shift`, then each key swapped into its bucket, then every
+// bucket on the next byte; buckets under 384 keys by std::sort). A byte that every key shares
+// costs one counting pass. On 19M keys like the orientation's (a small weight's float bits
+// above an increasing id) it took 0.70 s against std::sort's 1.49 s, with no memory beyond the
+// keys and 6 KB of stack per byte.
+inline void sortKeys(uint64_t* first, uint64_t* last, int shift = 56) {
+  const size_t n = size_t(last - first);
+  if (n < 384 || shift < 0) {
+    std::sort(first, last);
+    return;
+  }
+  size_t count[256] = {};
+  for (const uint64_t* p = first; p != last; ++p) ++count[(*p >> shift) & 255];
+  if (count[(*first >> shift) & 255] == n) return sortKeys(first, last, shift - 8);
+  size_t next[256], end[256];
+  for (size_t b = 0, sum = 0; b < 256; ++b) {
+    next[b] = sum;
+    sum += count[b];
+    end[b] = sum;
+  }
+  for (size_t b = 0; b < 256; ++b)
+    while (next[b] < end[b]) {  // follow the cycle of displaced keys until one belongs in b
+      uint64_t key = first[next[b]];
+      size_t digit = (key >> shift) & 255;
+      while (digit != b) {
+        std::swap(key, first[next[digit]++]);
+        digit = (key >> shift) & 255;
+      }
+      first[next[b]++] = key;
+    }
+  for (size_t b = 0, begin = 0; b < 256; begin += count[b], ++b)
+    if (count[b] > 1) sortKeys(first + begin, first + begin + count[b], shift - 8);
 }
 
 }  // namespace fas

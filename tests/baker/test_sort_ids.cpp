@@ -26,3 +26,25 @@ TEST_CASE("sortIds sorts like std::sort") {
       REQUIRE(v == expected);
     }
 }
+
+TEST_CASE("sortKeys sorts like std::sort") {
+  fas::test::Rng rng(12);
+  auto key = [&] { return (uint64_t(rng.next()) << 32) ^ uint64_t(rng.next()); };
+  // Sizes around the cutoff to std::sort (384) and well past it; keys spread over all bytes,
+  // keys that share their top bytes (the weights' float exponents), many equal keys, and a
+  // top byte that every key shares but one.
+  for (size_t n : {0, 1, 2, 383, 384, 385, 1000, 20000, 100000})
+    for (int kind = 0; kind < 4; ++kind) {
+      std::vector<uint64_t> v(n);
+      for (size_t i = 0; i < n; ++i) {
+        const uint64_t k = key();
+        v[i] = kind == 0 ? k : kind == 1 ? (0x3a00000000000000ull | (k >> 16)) : kind == 2 ? k % 97 : (k >> 8);
+      }
+      if (kind == 3 && n > 0) v[n / 2] = ~uint64_t(0);
+      std::vector<uint64_t> expected = v;
+      std::sort(expected.begin(), expected.end());
+      fas::sortKeys(v.data(), v.data() + v.size());
+      INFO("n = " << n << ", kind " << kind);
+      REQUIRE(v == expected);
+    }
+}
