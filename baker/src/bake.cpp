@@ -14,9 +14,20 @@
 #include <utility>
 
 #include "fas/baker/cut.h"
+#include "fas/baker/neighbors.h"
 #include "fas/runtime/hierarchy.h"
+#include "parallel.h"
 
 namespace fas {
+
+namespace {
+// Always inlined: GCC may delete a call to a function whose only effect is a prefetch.
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((always_inline)) inline void prefetch(const void* address) { __builtin_prefetch(address); }
+#else
+inline void prefetch(const void*) {}
+#endif
+}  // namespace
 
 std::vector<double> defaultLevelRatios(uint32_t level_count) {
   assert(level_count >= 1 && level_count <= 32);
@@ -117,7 +128,7 @@ void computeBounds(std::vector<float>& bounds, const SurfelHierarchy& h) {
 
 }  // namespace
 
-void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfig& config) {
+void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfig& config, uint32_t threads) {
   assert(validateLevelRatios(config.ratios, nullptr));
   const uint32_t n = h.nodeCount();
   assert(h.surfels.size() == n && h.child_offset.size() == size_t(n) + 1 && h.error.size() == n);
@@ -154,25 +165,47 @@ void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfi
   out.step.resize(n);
   out.error.resize(n);
   out.bounds.resize(4 * size_t(n));
-  // Children of pool node p start where the breadth-first queue appended them.
-  uint32_t next_child = root_count;
-  for (uint32_t p = 0; p < n; ++p) {
-    const uint32_t c = order[p];
-    for (int a = 0; a < 3; ++a) {
-      out.pool.positions[3 * size_t(p) + a] = h.surfels.positions[3 * size_t(c) + a];
-      out.pool.normals[3 * size_t(p) + a] = h.surfels.normals[3 * size_t(c) + a];
-      out.pool.colors[3 * size_t(p) + a] = h.surfels.colors[3 * size_t(c) + a];
-    }
-    for (int a = 0; a < 4; ++a) out.bounds[4 * size_t(p) + a] = creation_bounds[4 * size_t(c) + a];
-    out.pool.radii[p] = h.surfels.radii[c];
-    out.parent[p] = h.parent[c] == kNoParent ? kNoParent : pool_of[h.parent[c]];
-    const uint32_t cc = h.childCount(c);
-    out.child_count[p] = cc;
-    out.first_child[p] = cc ? next_child : 0;
+  // Children of pool node p start where the breadth-first queue appended them: an exclusive
+  // prefix sum of the child counts in pool order, which the copy below reads by chunk.
+  std::vector<uint32_t> first_child_of(n);
+  for (uint32_t p = 0, next_child = root_count; p < n; ++p) {
+    const uint32_t cc = h.childCount(order[p]);
+    first_child_of[p] = cc ? next_child : 0;
     next_child += cc;
-    out.step[p] = c < h.leaf_count ? 0 : c - h.leaf_count + 1;
-    out.error[p] = h.error[c];
   }
+  // The copy into pool order gathers every node's record from its creation index, reads that
+  // miss the cache: on `threads` workers, each fetching 16 nodes ahead. Each node is written
+  // once from its own index, so the result is the same for any thread count.
+  constexpr size_t kChunk = 65536, kAhead = 16;
+  const uint32_t workers = resolveThreadCount(threads);
+  forEachChunk(n, kChunk, workers, [&](uint32_t, size_t, size_t begin, size_t end) {
+    for (size_t p = begin; p < end; ++p) {
+      if (p + kAhead < end) {
+        const uint32_t ahead = order[p + kAhead];
+        prefetch(&h.surfels.positions[3 * size_t(ahead)]);
+        prefetch(&h.surfels.normals[3 * size_t(ahead)]);
+        prefetch(&h.surfels.colors[3 * size_t(ahead)]);
+        prefetch(&creation_bounds[4 * size_t(ahead)]);
+        prefetch(&h.parent[ahead]);
+        prefetch(&h.error[ahead]);
+        prefetch(&h.surfels.radii[ahead]);
+      }
+      const uint32_t c = order[p];
+      for (int a = 0; a < 3; ++a) {
+        out.pool.positions[3 * p + a] = h.surfels.positions[3 * size_t(c) + a];
+        out.pool.normals[3 * p + a] = h.surfels.normals[3 * size_t(c) + a];
+        out.pool.colors[3 * p + a] = h.surfels.colors[3 * size_t(c) + a];
+      }
+      for (int a = 0; a < 4; ++a) out.bounds[4 * p + a] = creation_bounds[4 * size_t(c) + a];
+      out.pool.radii[p] = h.surfels.radii[c];
+      out.parent[p] = h.parent[c] == kNoParent ? kNoParent : pool_of[h.parent[c]];
+      out.child_count[p] = h.childCount(c);
+      out.first_child[p] = first_child_of[p];
+      out.step[p] = c < h.leaf_count ? 0 : c - h.leaf_count + 1;
+      out.error[p] = h.error[c];
+    }
+  });
+  std::vector<uint32_t>().swap(first_child_of);
 
   float sphere[4];
   SurfelCloud leaves;  // the input surfels are the first leaf_count nodes in creation order
@@ -180,10 +213,12 @@ void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfi
   leaves.radii.assign(h.surfels.radii.begin(), h.surfels.radii.begin() + h.leaf_count);
   boundingSphere(sphere, leaves);
 
-  std::vector<uint32_t> cut, remap;
-  std::vector<float> cut_positions;
+  // The levels are independent cuts: one per worker at a time (the finest, all the leaves,
+  // is the largest).
   out.levels.resize(config.ratios.size());
-  for (size_t l = 0; l < config.ratios.size(); ++l) {
+  forEachChunk(config.ratios.size(), 1, workers, [&](uint32_t, size_t l, size_t, size_t) {
+    std::vector<uint32_t> cut, remap;
+    std::vector<float> cut_positions;
     BakedLevel& level = out.levels[l];
     level.ratio = config.ratios[l];
     const size_t target = std::max<size_t>(1, size_t(std::llround(level.ratio * double(h.leaf_count))));
@@ -200,7 +235,7 @@ void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfi
       meshopt_spatialSortRemap(remap.data(), cut_positions.data(), cut.size(), 3 * sizeof(float));
     level.nodes.resize(cut.size());
     for (size_t i = 0; i < cut.size(); ++i) level.nodes[remap[i]] = pool_of[cut[i]];
-  }
+  });
   // LOD l is shown from the coverage at which LOD l + 1 becomes acceptable upwards; the
   // coarsest level down to 0. A running minimum keeps the thresholds non-increasing even where
   // two levels have equal error.
@@ -249,7 +284,7 @@ void bakeImpl(BakedAsset& out, BakeStats& stats, const InputModel& model, InputM
   simplify(hierarchy, std::move(cloud), simplify_config, context, &stats.simplify);  // the leaves
   const auto t2 = Clock::now();
   if (context) context->report("levels", 0.f);
-  buildBakedAsset(out, hierarchy, config.levels);
+  buildBakedAsset(out, hierarchy, config.levels, config.threads);
   if (context) context->report("levels", 1.f);
   const auto t3 = Clock::now();
   stats.seconds_surfelize = seconds(t0, t1);
@@ -269,10 +304,11 @@ void bake(BakedAsset& out, BakeStats& stats, InputModel&& model, const BakeConfi
   bakeImpl(out, stats, model, &model, config, context);
 }
 
-void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const std::vector<double>& ratios) {
+void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const std::vector<double>& ratios,
+                     uint32_t threads) {
   LevelConfig config = defaultLevelConfig();
   config.ratios = ratios;
-  buildBakedAsset(out, h, config);
+  buildBakedAsset(out, h, config, threads);
 }
 
 }  // namespace fas

@@ -256,6 +256,42 @@ TEST_CASE("buildBakedAsset") {
   }
 }
 
+TEST_CASE("buildBakedAsset gives the same asset for any thread count") {
+  // Enough nodes for the copy into pool order to run in several chunks (65,536 nodes each).
+  const fas::SurfelHierarchy h = fas::test::makeRoundsForest(fas::test::makeSphere(90000, 1.f));
+  REQUIRE(h.nodeCount() > 2 * 65536);
+  fas::BakedAsset one;
+  fas::buildBakedAsset(one, h, fas::defaultLevelRatios(5), 1);
+  {
+    std::vector<float> le;
+    std::vector<uint32_t> ls;
+    std::vector<uint8_t> scratch(fas::rt::validateScratchBound(h.nodeCount()));
+    REQUIRE(fas::rt::validateHierarchy(viewOf(one, le, ls), scratch.data(), scratch.size()) == fas::rt::Status::Ok);
+  }
+  for (uint32_t threads : {2u, 3u}) {
+    fas::BakedAsset b;
+    fas::buildBakedAsset(b, h, fas::defaultLevelRatios(5), threads);
+    INFO("threads " << threads);
+    REQUIRE(b.root_count == one.root_count);
+    REQUIRE(b.parent == one.parent);
+    REQUIRE(b.first_child == one.first_child);
+    REQUIRE(b.child_count == one.child_count);
+    REQUIRE(b.step == one.step);
+    REQUIRE(b.error == one.error);
+    REQUIRE(b.bounds == one.bounds);
+    REQUIRE(b.pool.positions == one.pool.positions);
+    REQUIRE(b.pool.normals == one.pool.normals);
+    REQUIRE(b.pool.colors == one.pool.colors);
+    REQUIRE(b.pool.radii == one.pool.radii);
+    REQUIRE(b.levels.size() == one.levels.size());
+    for (size_t l = 0; l < one.levels.size(); ++l) {
+      REQUIRE(b.levels[l].nodes == one.levels[l].nodes);
+      REQUIRE(b.levels[l].geometric_error == one.levels[l].geometric_error);
+      REQUIRE(b.levels[l].screen_coverage == one.levels[l].screen_coverage);
+    }
+  }
+}
+
 TEST_CASE("bake") {
   // A 20 x 20 grid of quads with a color ramp: 800 triangles, 3200 surfels.
   fas::InputModel model;

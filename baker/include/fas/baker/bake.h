@@ -77,10 +77,13 @@ double screenCoverageForError(double error, double bounding_radius, double toler
 // the next coarser level is acceptable, min(1, C(error of level l + 1)), and 0 for the coarsest
 // level (never culled). The values never increase from level to level.
 // `h` must be a valid forest (asserted); `config.ratios` must pass validateLevelRatios.
-void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfig& config);
+// `threads`: workers for the copy into pool order and the levels (0 = hardware concurrency);
+// the asset is the same for any count.
+void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfig& config, uint32_t threads = 0);
 
 // The same with the default tolerance and reference viewport.
-void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const std::vector<double>& ratios);
+void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const std::vector<double>& ratios,
+                     uint32_t threads = 0);
 
 // Every setting of a whole bake (input model -> BakedAsset), in one plain struct. fas-bake maps
 // its flags onto this; library users start from defaultBakeConfig().
