@@ -17,17 +17,9 @@
 #include "fas/baker/neighbors.h"
 #include "fas/runtime/hierarchy.h"
 #include "parallel.h"
+#include "prefetch.h"
 
 namespace fas {
-
-namespace {
-// Always inlined: GCC may delete a call to a function whose only effect is a prefetch.
-#if defined(__GNUC__) || defined(__clang__)
-__attribute__((always_inline)) inline void prefetch(const void* address) { __builtin_prefetch(address); }
-#else
-inline void prefetch(const void*) {}
-#endif
-}  // namespace
 
 std::vector<double> defaultLevelRatios(uint32_t level_count) {
   assert(level_count >= 1 && level_count <= 32);
@@ -166,11 +158,10 @@ void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfi
   out.error.resize(n);
   out.bounds.resize(4 * size_t(n));
   // Children of pool node p start where the breadth-first queue appended them: an exclusive
-  // prefix sum of the child counts in pool order, which the copy below reads by chunk.
-  std::vector<uint32_t> first_child_of(n);
+  // prefix sum of the child counts in pool order, before the copy below runs by chunk.
   for (uint32_t p = 0, next_child = root_count; p < n; ++p) {
     const uint32_t cc = h.childCount(order[p]);
-    first_child_of[p] = cc ? next_child : 0;
+    out.first_child[p] = cc ? next_child : 0;
     next_child += cc;
   }
   // The copy into pool order gathers every node's record from its creation index, reads that
@@ -200,12 +191,10 @@ void buildBakedAsset(BakedAsset& out, const SurfelHierarchy& h, const LevelConfi
       out.pool.radii[p] = h.surfels.radii[c];
       out.parent[p] = h.parent[c] == kNoParent ? kNoParent : pool_of[h.parent[c]];
       out.child_count[p] = h.childCount(c);
-      out.first_child[p] = first_child_of[p];
       out.step[p] = c < h.leaf_count ? 0 : c - h.leaf_count + 1;
       out.error[p] = h.error[c];
     }
   });
-  std::vector<uint32_t>().swap(first_child_of);
 
   float sphere[4];
   SurfelCloud leaves;  // the input surfels are the first leaf_count nodes in creation order

@@ -21,6 +21,7 @@
 #include "fas/baker/knn.h"
 #include "fas/baker/neighbors.h"
 #include "parallel.h"
+#include "prefetch.h"
 #include "sort_ids.h"
 
 namespace fas {
@@ -75,14 +76,6 @@ uint32_t findRoot(std::vector<uint32_t>& parent, uint32_t x) {
     x = parent[x];
   }
   return x;
-}
-
-void prefetch(const void* address) {
-#if defined(__GNUC__) || defined(__clang__)
-  __builtin_prefetch(address);
-#else
-  (void)address;
-#endif
 }
 
 // Sorts distinct keys on up to `threads` threads: split at a sampled median, the two sides

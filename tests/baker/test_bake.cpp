@@ -5,6 +5,7 @@
 #include <set>
 #include <vector>
 
+#include "baker/asset_checks.h"
 #include "baker/forest_fixture.h"
 #include "common/synthetic.h"
 #include "fas/baker/bake.h"
@@ -272,23 +273,7 @@ TEST_CASE("buildBakedAsset gives the same asset for any thread count") {
     fas::BakedAsset b;
     fas::buildBakedAsset(b, h, fas::defaultLevelRatios(5), threads);
     INFO("threads " << threads);
-    REQUIRE(b.root_count == one.root_count);
-    REQUIRE(b.parent == one.parent);
-    REQUIRE(b.first_child == one.first_child);
-    REQUIRE(b.child_count == one.child_count);
-    REQUIRE(b.step == one.step);
-    REQUIRE(b.error == one.error);
-    REQUIRE(b.bounds == one.bounds);
-    REQUIRE(b.pool.positions == one.pool.positions);
-    REQUIRE(b.pool.normals == one.pool.normals);
-    REQUIRE(b.pool.colors == one.pool.colors);
-    REQUIRE(b.pool.radii == one.pool.radii);
-    REQUIRE(b.levels.size() == one.levels.size());
-    for (size_t l = 0; l < one.levels.size(); ++l) {
-      REQUIRE(b.levels[l].nodes == one.levels[l].nodes);
-      REQUIRE(b.levels[l].geometric_error == one.levels[l].geometric_error);
-      REQUIRE(b.levels[l].screen_coverage == one.levels[l].screen_coverage);
-    }
+    fas::test::requireSameAsset(b, one);
   }
 }
 

@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "baker/asset_checks.h"
 #include "common/synthetic.h"
 #include "fas/baker/bake.h"
 #include "fas/baker/neighbors.h"
@@ -68,21 +69,6 @@ fas::InputModel shuffledModel(const fas::InputModel& m, uint32_t seed) {
     out.colors.insert(out.colors.end(), m.colors.begin() + 3 * i, m.colors.begin() + 3 * i + 3);
   }
   return out;
-}
-
-void requireSameAsset(const fas::BakedAsset& a, const fas::BakedAsset& b) {
-  REQUIRE(a.leaf_count == b.leaf_count);
-  REQUIRE(a.root_count == b.root_count);
-  REQUIRE(a.pool.positions == b.pool.positions);
-  REQUIRE(a.pool.normals == b.pool.normals);
-  REQUIRE(a.pool.radii == b.pool.radii);
-  REQUIRE(a.pool.colors == b.pool.colors);
-  REQUIRE(a.parent == b.parent);
-  REQUIRE(a.step == b.step);
-  REQUIRE(a.error == b.error);
-  REQUIRE(a.bounds == b.bounds);
-  REQUIRE(a.levels.size() == b.levels.size());
-  for (size_t l = 0; l < a.levels.size(); ++l) REQUIRE(a.levels[l].nodes == b.levels[l].nodes);
 }
 
 }  // namespace
@@ -157,9 +143,9 @@ TEST_CASE("bake reorders a shuffled input") {
     REQUIRE(auto_stats.order_coherence < fas::kIncoherentOrderBelow);
     REQUIRE(auto_stats.reordered);
     REQUIRE(automatic.leaf_count == 8100);
-    requireSameAsset(automatic, baked(shuffled, fas::SpatialReorder::Always, 1, always_stats));
+    fas::test::requireSameAsset(automatic, baked(shuffled, fas::SpatialReorder::Always, 1, always_stats));
     REQUIRE(always_stats.reordered);
-    requireSameAsset(automatic, baked(shuffled, fas::SpatialReorder::Auto, 3, always_stats));
+    fas::test::requireSameAsset(automatic, baked(shuffled, fas::SpatialReorder::Auto, 3, always_stats));
   }
   SECTION("the reordered bake's simplifier holds less memory than the shuffled one's") {
     const fas::BakedAsset never = baked(shuffled, fas::SpatialReorder::Never, 1, never_stats);
@@ -174,6 +160,6 @@ TEST_CASE("bake reorders a shuffled input") {
     const fas::BakedAsset rows = baked(scan, fas::SpatialReorder::Auto, 1, row_stats);
     REQUIRE(row_stats.order_coherence > 0.9);
     REQUIRE_FALSE(row_stats.reordered);
-    requireSameAsset(rows, baked(scan, fas::SpatialReorder::Never, 1, never_stats));
+    fas::test::requireSameAsset(rows, baked(scan, fas::SpatialReorder::Never, 1, never_stats));
   }
 }
