@@ -53,6 +53,7 @@
 #include "fas/formats/asset_reader.h"
 #define FAS_BENCH_HAS_ASSET_READER 1
 #endif
+#include "fas/runtime/cut_index.h"
 #include "fas/runtime/select.h"
 #include "runtime/synthetic_hierarchy.h"
 
@@ -173,11 +174,17 @@ struct Buffers {
   HugeVector<uint8_t> scratch;
   HugeVector<uint32_t> state_memory;
   fas::rt::CutState state;
+  HugeVector<uint8_t> index_memory;
+  fas::rt::CutIndex index;
   explicit Buffers(const HierarchyView& v)
       : nodes(fas::rt::selectCutBound(v)), parents(nodes.size()), copy(nodes.size()), morph(nodes.size()),
-        scratch(fas::rt::selectScratchBound(v)), state_memory(fas::rt::cutStateBytes(v) / 4) {
+        scratch(fas::rt::selectScratchBound(v)), state_memory(fas::rt::cutStateBytes(v) / 4),
+        index_memory(fas::rt::cutIndexBytes(v)) {
     fas::rt::initCutState(state, state_memory.data(), state_memory.size() * 4, v);
+    // The synthetic grid's odd splits put a leaf before its inner sibling: no index there.
+    index_ok = fas::rt::buildCutIndex(index, index_memory.data(), index_memory.size(), v) == Status::Ok;
   }
+  bool index_ok = false;
   CutOutput output(bool extras) {
     CutOutput o;
     o.nodes = nodes.data();
@@ -345,6 +352,22 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
                   base * 1e9 / std::max(n, 1u), per / (base * 1e9 / std::max(n, 1u)));
     };
     row("from roots", bestTime([&] { runCut(b, v, p, false); }), n, ref.visited);
+    if (b.index_ok) {
+      // The same cut through the inner-node index (cut_index.h), built once per hierarchy.
+      CutOutput o = b.output(false);
+      auto indexed = [&] {
+        if (fas::rt::selectCutIndexed(o, v, b.index, p, b.scratch.data(), b.scratch.size()) != Status::Ok) {
+          std::fprintf(stderr, "bench_runtime: selectCutIndexed failed\n");
+          std::exit(1);
+        }
+      };
+      indexed();
+      if (o.count != n || o.visited != ref.visited) {
+        std::fprintf(stderr, "bench_runtime: the indexed cut differs from selectCut\n");
+        std::exit(1);
+      }
+      row("indexed, from roots", bestTime(indexed), n, ref.visited);
+    }
     {
       std::vector<const char*> lines;
       const uint64_t line_bytes = touchedLines(v, ref, lines);

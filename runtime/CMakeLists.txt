@@ -7,6 +7,8 @@ target_sources(fas_runtime PRIVATE
   src/budget.cpp
   src/cut_avx2.cpp
   src/cut_avx512.cpp
+  src/cut_index.cpp
+  src/cut_index_avx512.cpp
   src/c_api.cpp
 )
 target_include_directories(fas_runtime PUBLIC

@@ -492,6 +492,19 @@ struct Coherent {
 
 }  // namespace
 
+namespace detail {
+Status prepareSelection(Prepared& p, CutOutput& out, const HierarchyView& v, const ViewParams& params, void* scratch,
+                        size_t scratch_bytes, void*& aligned) {
+  const Status ps = prepare(p, params);
+  if (ps != Status::Ok) return ps;
+  resetOutput(out, p);
+  const Status os = checkOutput(out, scratch, scratch_bytes, v);
+  if (os != Status::Ok) return os;
+  aligned = alignUp(scratch, 8, scratch_bytes);
+  return Status::Ok;
+}
+}  // namespace detail
+
 float projectionScale(float fov_y_radians, float viewport_height_pixels) {
   if (!(fov_y_radians > 0.f) || !(fov_y_radians < 3.14159f) || !(viewport_height_pixels > 0.f))
     return 0.f;

@@ -11,6 +11,7 @@
 
 namespace fas {
 namespace rt {
+struct CutIndex;
 namespace detail {
 
 constexpr uint32_t kFlag = 0x80000000u;   // in level lists: subtree fully inside the frustum;
@@ -64,6 +65,12 @@ inline float projected(const Prepared& p, const HierarchyView& v, uint32_t n) {
   const float d = std::max(std::sqrt(dx * dx + dy * dy + dz * dz) - b[3], kMinDistance);
   return v.error[n] * p.scale / d;
 }
+
+// For the indexed cut (cut_index.cpp): prepare() (the parameters checked and turned into a
+// Prepared), the output reset and the output and scratch checks every selectCut starts with,
+// and the scratch aligned to 8 bytes.
+Status prepareSelection(Prepared& p, CutOutput& out, const HierarchyView& v, const ViewParams& params, void* scratch,
+                        size_t scratch_bytes, void*& aligned);
 
 // A run of sibling nodes [first, first + count); the top bit of count: all inside the frustum.
 struct Range {
@@ -222,6 +229,11 @@ Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, 
 // Only call when avx512Available(). With a front (no limit) it writes that too; with slacks,
 // no morph output.
 bool avx512Available();
+// The indexed cut (cut_index.cpp) without parents or morph factors; an output of at least
+// leaf_count entries; three lists of leaf_count + kListSlack ranges (the third for each
+// level's leaf ranges). Only call when avx512Available().
+void cutIndexedAvx512(CutOutput& out, const HierarchyView& v, const CutIndex& ix, const Prepared& p, Range* list_a,
+                      Range* list_b, Range* leaves, uint32_t& count, uint32_t& visited);
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                           uint32_t limit, bool& over_limit, const MorphLists* morph,
                           const FrontRequest* front = nullptr);

@@ -13,6 +13,7 @@
 #include <new>
 #include <vector>
 
+#include "fas/runtime/cut_index.h"
 #include "fas/runtime/select.h"
 #include "synthetic_hierarchy.h"
 
@@ -57,9 +58,12 @@ TEST_CASE("selection allocates nothing") {
   float sphere[4];
   fas::rt::modelBoundingSphere(sphere, v);
   const float box[24] = {1, 0, 0, 0, -1, 0, 0, 100, 0, 1, 0, 0, 0, -1, 0, 80, 0, 0, 1, 10, 0, 0, -1, 10};
+  std::vector<uint8_t> index_memory(fas::rt::cutIndexBytes(v));
+  fas::rt::CutIndex index;
 
-  SECTION("a frame of validation, cuts, coherent cuts and level choice makes no heap allocation") {
+  SECTION("a frame of validation, cuts, indexed and coherent cuts and level choice makes no heap allocation") {
     const size_t before = g_allocations.load();
+    REQUIRE(fas::rt::buildCutIndex(index, index_memory.data(), index_memory.size(), v) == fas::rt::Status::Ok);
     fas::rt::LevelSelector selector;
     uint32_t total = 0;
     for (int frame = 0; frame < 50; ++frame) {
@@ -73,6 +77,12 @@ TEST_CASE("selection allocates nothing") {
       out.capacity = uint32_t(nodes.size());
       REQUIRE(fas::rt::selectCut(out, v, p, scratch.data(), scratch.size()) == fas::rt::Status::Ok);
       total += out.count;
+      REQUIRE(fas::rt::selectCutIndexed(out, v, index, p, scratch.data(), scratch.size()) == fas::rt::Status::Ok);
+      total += out.count;
+      fas::rt::CutOutput plain = out;  // nodes only: the AVX-512 indexed kernel, where present
+      plain.parents = nullptr, plain.morph = nullptr;
+      REQUIRE(fas::rt::selectCutIndexed(plain, v, index, p, scratch.data(), scratch.size()) == fas::rt::Status::Ok);
+      total += plain.count;
       REQUIRE(fas::rt::selectCutCoherent(out, state, v, p, scratch.data(), scratch.size()) == fas::rt::Status::Ok);
       total += out.count;
       uint32_t level = 0;
