@@ -367,6 +367,8 @@ void benchHierarchy(const char* name, const HierarchyView& given, const float ce
         std::exit(1);
       }
       row("indexed, from roots", bestTime(indexed), n, ref.visited);
+      o = b.output(true);
+      row("indexed + morph", bestTime(indexed), n, ref.visited);
     }
     {
       std::vector<const char*> lines;

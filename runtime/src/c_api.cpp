@@ -1,7 +1,9 @@
-// C API over fas/runtime/select.h and hierarchy.h: struct conversion only, no logic of its own.
+// C API over fas/runtime/select.h, cut_index.h and hierarchy.h: struct conversion only, no
+// logic of its own.
 
 #include "fas/runtime/fas_runtime.h"
 
+#include "fas/runtime/cut_index.h"
 #include "fas/runtime/hierarchy.h"
 #include "fas/runtime/select.h"
 
@@ -66,6 +68,24 @@ void fromCpp(fas_cut_output& c, const CutOutput& o) {
 }
 
 fas_status toC(Status s) { return static_cast<fas_status>(s); }
+
+CutIndex toCpp(const fas_cut_index& c) {
+  CutIndex i;
+  i.node_count = c.node_count, i.leaf_count = c.leaf_count, i.inner_count = c.inner_count;
+  i.inner_roots = c.inner_roots, i.root_count = c.root_count, i.leaf_errors_zero = c.leaf_errors_zero;
+  i.x = c.x, i.y = c.y, i.z = c.z, i.radius = c.radius, i.error = c.error;
+  i.node = c.node, i.parent = c.parent, i.first_inner = c.first_inner, i.inner_children = c.inner_children;
+  i.first_leaf = c.first_leaf, i.leaf_children = c.leaf_children;
+  return i;
+}
+
+void fromCpp(fas_cut_index& c, const CutIndex& i) {
+  c.node_count = i.node_count, c.leaf_count = i.leaf_count, c.inner_count = i.inner_count;
+  c.inner_roots = i.inner_roots, c.root_count = i.root_count, c.leaf_errors_zero = i.leaf_errors_zero;
+  c.x = i.x, c.y = i.y, c.z = i.z, c.radius = i.radius, c.error = i.error;
+  c.node = i.node, c.parent = i.parent, c.first_inner = i.first_inner, c.inner_children = i.inner_children;
+  c.first_leaf = i.first_leaf, c.leaf_children = i.leaf_children;
+}
 
 CutState toCpp(const fas_cut_state& c) {
   CutState s;
@@ -181,6 +201,25 @@ fas_status fas_select_cut(fas_cut_output* out, const fas_hierarchy_view* view,
   if (!out || !view || !params) return FAS_BAD_PARAMS;
   CutOutput o = toCpp(*out);
   const Status s = selectCut(o, toCpp(*view), toCpp(*params), scratch, scratch_bytes);
+  fromCpp(*out, o);
+  return toC(s);
+}
+
+size_t fas_cut_index_bytes(const fas_hierarchy_view* view) { return view ? cutIndexBytes(toCpp(*view)) : 0; }
+
+fas_status fas_build_cut_index(fas_cut_index* index, void* memory, size_t bytes, const fas_hierarchy_view* view) {
+  if (!index || !view) return FAS_BAD_PARAMS;
+  CutIndex i;
+  const Status s = buildCutIndex(i, memory, bytes, toCpp(*view));
+  fromCpp(*index, i);
+  return toC(s);
+}
+
+fas_status fas_select_cut_indexed(fas_cut_output* out, const fas_hierarchy_view* view, const fas_cut_index* index,
+                                  const fas_view_params* params, void* scratch, size_t scratch_bytes) {
+  if (!out || !view || !index || !params) return FAS_BAD_PARAMS;
+  CutOutput o = toCpp(*out);
+  const Status s = selectCutIndexed(o, toCpp(*view), toCpp(*index), toCpp(*params), scratch, scratch_bytes);
   fromCpp(*out, o);
   return toC(s);
 }

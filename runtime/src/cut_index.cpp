@@ -13,6 +13,7 @@
 #include "fas/runtime/cut_index.h"
 #include "select_internal.h"
 
+
 namespace fas {
 namespace rt {
 namespace {
@@ -25,7 +26,7 @@ using detail::Range;
 
 // Each array holds inner_count entries and room for one whole 16-lane vector past them, and
 // starts on a 64-byte line: a SIMD kernel may read a vector from any inner node.
-constexpr size_t kArrays = 10;
+constexpr size_t kArrays = 11;
 size_t arrayStride(uint32_t inner) { return (size_t(inner) + 16 + 15) & ~size_t(15); }
 uint32_t innerCount(const HierarchyView& v) { return v.node_count > v.leaf_count ? v.node_count - v.leaf_count : 0; }
 
@@ -153,7 +154,7 @@ Status buildCutIndex(CutIndex& index, void* memory, size_t bytes, const Hierarch
   std::memset(f, 0, kArrays * stride * 4);  // the padding too: vector reads past the end see zeros
   float *x = f, *y = f + stride, *z = f + 2 * stride, *radius = f + 3 * stride, *error = f + 4 * stride;
   uint32_t *node = u, *first_inner = u + stride, *inner_children = u + 2 * stride, *first_leaf = u + 3 * stride,
-           *leaf_children = u + 4 * stride;
+           *leaf_children = u + 4 * stride, *parent = u + 5 * stride;
 
   uint32_t inner_roots = 0;
   while (inner_roots < v.root_count && v.child_count[inner_roots]) ++inner_roots;
@@ -177,7 +178,7 @@ Status buildCutIndex(CutIndex& index, void* memory, size_t bytes, const Hierarch
     while (rank_at < first) rank += v.child_count[rank_at++] != 0;
     const float* b = v.bounds + 4 * size_t(n);
     x[i] = b[0], y[i] = b[1], z[i] = b[2], radius[i] = b[3], error[i] = v.error[n];
-    node[i] = n, first_inner[i] = rank, inner_children[i] = k, first_leaf[i] = first + k, leaf_children[i] = c - k;
+    node[i] = n, parent[i] = v.parent[n], first_inner[i] = rank, inner_children[i] = k, first_leaf[i] = first + k, leaf_children[i] = c - k;
     ++i;
   }
   if (i != inner) return Status::BadCounts;
@@ -188,7 +189,7 @@ Status buildCutIndex(CutIndex& index, void* memory, size_t bytes, const Hierarch
   index.root_count = v.root_count;
   index.leaf_errors_zero = leaf_errors_zero;
   index.x = x, index.y = y, index.z = z, index.radius = radius, index.error = error;
-  index.node = node, index.first_inner = first_inner, index.inner_children = inner_children;
+  index.node = node, index.parent = parent, index.first_inner = first_inner, index.inner_children = inner_children;
   index.first_leaf = first_leaf, index.leaf_children = leaf_children;
   return Status::Ok;
 }
@@ -196,7 +197,10 @@ Status buildCutIndex(CutIndex& index, void* memory, size_t bytes, const Hierarch
 Status selectCutIndexed(CutOutput& out, const HierarchyView& view, const CutIndex& index, const ViewParams& params,
                         void* scratch, size_t scratch_bytes) {
   if (index.node_count != view.node_count || index.leaf_count != view.leaf_count ||
-      index.root_count != view.root_count || (index.inner_count && !index.node))
+      index.root_count != view.root_count ||
+      (index.inner_count && (!index.x || !index.y || !index.z || !index.radius || !index.error || !index.node ||
+                             !index.parent || !index.first_inner || !index.inner_children || !index.first_leaf ||
+                             !index.leaf_children)))
     return Status::BadParams;
   if (params.surfel_budget || out.capacity < selectCutBound(view))
     return selectCut(out, view, params, scratch, scratch_bytes);
@@ -210,10 +214,10 @@ Status selectCutIndexed(CutOutput& out, const HierarchyView& view, const CutInde
   Range* const list_b = list_a + view.leaf_count + kListSlack;
   float* const proj_a = reinterpret_cast<float*>(list_b + view.leaf_count + kListSlack);
   float* const proj_b = proj_a + view.leaf_count + kListSlack;
+  void* const scratch_lists = aligned;
   IndexedWalk w{out, view, index, p};
-  if (!out.parents && !out.morph && selectKernel() == SelectKernel::Avx512) {
-    // Without morph factors the floats beside the lists are free: the level's leaf ranges go there.
-    detail::cutIndexedAvx512(out, view, index, p, list_a, list_b, reinterpret_cast<Range*>(proj_a), w.count, w.visited);
+  if (selectKernel() == SelectKernel::Avx512) {
+    detail::cutIndexedAvx512(out, view, index, p, scratch_lists, w.count, w.visited);
   } else if (out.parents || out.morph) {
     p.cull ? cutIndexedScalar<true, true>(w, list_a, list_b, proj_a, proj_b)
            : cutIndexedScalar<false, true>(w, list_a, list_b, proj_a, proj_b);

@@ -22,8 +22,7 @@ namespace detail {
 #ifndef FAS_RT_AVX512
 
 // Never called: avx512Available() is false.
-void cutIndexedAvx512(CutOutput&, const HierarchyView&, const CutIndex&, const Prepared&, Range*, Range*, Range*,
-                      uint32_t&, uint32_t&) {}
+void cutIndexedAvx512(CutOutput&, const HierarchyView&, const CutIndex&, const Prepared&, void*, uint32_t&, uint32_t&) {}
 
 #else
 
@@ -68,6 +67,73 @@ FAS_RT_INLINE void emitLeaves512(const Walk512& w, uint32_t& count, uint32_t fir
   count += n;
 }
 
+// The view's constants in registers.
+struct Constants512 {
+  __m512 ex, ey, ez, s_over_tau, min_distance, scale, zero, one, sign;
+  __m512i flag, izero, lane, pairs_lo, pairs_hi;
+  __m512 plane[24];
+};
+
+FAS_RT_INLINE void initConstants(Constants512& k, const Prepared& p) {
+  k.ex = _mm512_set1_ps(p.eye[0]), k.ey = _mm512_set1_ps(p.eye[1]), k.ez = _mm512_set1_ps(p.eye[2]);
+  k.s_over_tau = _mm512_set1_ps(p.s_over_tau), k.min_distance = _mm512_set1_ps(kMinDistance);
+  k.scale = _mm512_set1_ps(p.scale), k.zero = _mm512_setzero_ps(), k.one = _mm512_set1_ps(1.f);
+  k.sign = _mm512_set1_ps(-0.f);
+  k.flag = _mm512_set1_epi32(int(kFlag)), k.izero = _mm512_setzero_si512();
+  k.lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  k.pairs_lo = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
+  k.pairs_hi = _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
+  for (int j = 0; j < 24; ++j) k.plane[j] = _mm512_set1_ps(p.cull ? p.planes[j] : 0.f);
+}
+
+// Sixteen inner nodes from `base` (lanes past the run masked off by `valid`): needsRefine() and
+// frustumTest() (select_internal.h) as masks.
+struct Chunk {
+  __m512 d2, e, r;
+  __mmask16 refine, keep, inside;
+};
+
+template <bool kCull>
+FAS_RT_INLINE Chunk evaluate16(const Constants512& k, const CutIndex& ix, uint32_t base, __mmask16 valid,
+                               bool range_inside) {
+  Chunk c;
+  // Whole loads: the index's arrays have a vector of room past inner_count.
+  const __m512 x = _mm512_loadu_ps(ix.x + base), y = _mm512_loadu_ps(ix.y + base), z = _mm512_loadu_ps(ix.z + base);
+  c.r = _mm512_loadu_ps(ix.radius + base), c.e = _mm512_loadu_ps(ix.error + base);
+  // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2).
+  const __m512 q = _mm512_mul_ps(c.e, k.s_over_tau);
+  const __m512 dx = _mm512_sub_ps(x, k.ex), dy = _mm512_sub_ps(y, k.ey), dz = _mm512_sub_ps(z, k.ez);
+  c.d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
+  const __m512 kr = _mm512_add_ps(q, c.r);
+  const __mmask16 refine = _mm512_cmp_ps_mask(c.e, k.zero, _CMP_GT_OQ) &
+                           _mm512_cmp_ps_mask(q, k.min_distance, _CMP_GT_OQ) &
+                           _mm512_cmp_ps_mask(c.d2, _mm512_mul_ps(kr, kr), _CMP_LT_OQ);
+  c.keep = valid;
+  c.inside = range_inside ? 0xffffu : 0u;
+  if (kCull && !range_inside) {  // frustumTest(): culled outside one plane, inside if no plane cuts
+    const __m512 neg_r = _mm512_xor_ps(c.r, k.sign);
+    __mmask16 culled = 0, partial = 0;
+    for (int j = 0; j < 6; ++j) {
+      const __m512* q4 = k.plane + 4 * j;
+      const __m512 dist = _mm512_add_ps(
+          _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(q4[0], x), _mm512_mul_ps(q4[1], y)), _mm512_mul_ps(q4[2], z)), q4[3]);
+      culled |= _mm512_cmp_ps_mask(dist, neg_r, _CMP_LT_OQ);
+      partial |= _mm512_cmp_ps_mask(dist, c.r, _CMP_LT_OQ);
+    }
+    c.keep = __mmask16(valid & ~culled);
+    c.inside = __mmask16(~partial);
+  }
+  c.refine = __mmask16(refine & c.keep);
+  return c;
+}
+
+// A whole-vector store of the first `n` lanes at dst, masked where fewer than sixteen entries
+// of room are left.
+FAS_RT_INLINE void storeFirst(uint32_t* dst, uint32_t room, uint32_t n, __m512i v) {
+  if (room >= 16) _mm512_storeu_si512(dst, v);
+  else _mm512_mask_storeu_epi32(dst, __mmask16((1u << (n < 16 ? n : 16)) - 1u), v);
+}
+
 template <bool kCull>
 FAS_RT_TARGET void cutIndexed512(const Walk512& w, const CutIndex& index, Range* cur, Range* next, Range* leaves,
                                  uint32_t& count_out, uint32_t& visited_out) {
@@ -76,15 +142,9 @@ FAS_RT_TARGET void cutIndexed512(const Walk512& w, const CutIndex& index, Range*
   uint32_t count = 0, visited = 0;
   uint32_t* const nodes = w.nodes;
   const uint32_t capacity = w.capacity;
-  const __m512 ex = _mm512_set1_ps(p.eye[0]), ey = _mm512_set1_ps(p.eye[1]), ez = _mm512_set1_ps(p.eye[2]);
-  const __m512 s_over_tau = _mm512_set1_ps(p.s_over_tau), min_distance = _mm512_set1_ps(kMinDistance);
-  const __m512 zero = _mm512_setzero_ps(), sign = _mm512_set1_ps(-0.f);
-  const __m512i flag = _mm512_set1_epi32(int(kFlag)), izero = _mm512_setzero_si512();
-  const __m512i pairs_lo = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
-  const __m512i pairs_hi = _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
-  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  __m512 plane[24];
-  for (int j = 0; j < 24; ++j) plane[j] = _mm512_set1_ps(kCull ? p.planes[j] : 0.f);
+  Constants512 k;
+  initConstants(k, p);
+  const __m512i flag = k.flag, izero = k.izero, lane = k.lane, pairs_lo = k.pairs_lo, pairs_hi = k.pairs_hi;
 
   visited += ix.root_count - ix.inner_roots;
   emitLeaves512<kCull>(w, count, ix.inner_roots, ix.root_count - ix.inner_roots, false);
@@ -102,34 +162,9 @@ FAS_RT_TARGET void cutIndexed512(const Walk512& w, const CutIndex& index, Range*
       visited += end - first;
       for (uint32_t base = first; base < end; base += 16) {
         const __mmask16 valid = __mmask16(end - base < 16 ? (1u << (end - base)) - 1u : 0xffffu);
-        // Whole loads: the index's arrays have a vector of room past inner_count.
-        const __m512 x = _mm512_loadu_ps(ix.x + base), y = _mm512_loadu_ps(ix.y + base),
-                     z = _mm512_loadu_ps(ix.z + base), rad = _mm512_loadu_ps(ix.radius + base),
-                     e = _mm512_loadu_ps(ix.error + base);
-        // needsRefine(): (e > 0) & (q > kMinDistance) & (|c - eye|^2 < (q + r)^2).
-        const __m512 q = _mm512_mul_ps(e, s_over_tau);
-        const __m512 dx = _mm512_sub_ps(x, ex), dy = _mm512_sub_ps(y, ey), dz = _mm512_sub_ps(z, ez);
-        const __m512 d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
-        const __m512 kr = _mm512_add_ps(q, rad);
-        __mmask16 refine = _mm512_cmp_ps_mask(e, zero, _CMP_GT_OQ) & _mm512_cmp_ps_mask(q, min_distance, _CMP_GT_OQ) &
-                           _mm512_cmp_ps_mask(d2, _mm512_mul_ps(kr, kr), _CMP_LT_OQ);
-        __mmask16 keep = valid, inside = flag_bits ? 0xffffu : 0u;
-        if (kCull && !flag_bits) {  // frustumTest(): culled outside one plane, inside if no plane cuts
-          const __m512 neg_r = _mm512_xor_ps(rad, sign);
-          __mmask16 culled = 0, partial = 0;
-          for (int j = 0; j < 6; ++j) {
-            const __m512* q4 = plane + 4 * j;
-            const __m512 dist = _mm512_add_ps(
-                _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(q4[0], x), _mm512_mul_ps(q4[1], y)), _mm512_mul_ps(q4[2], z)),
-                q4[3]);
-            culled |= _mm512_cmp_ps_mask(dist, neg_r, _CMP_LT_OQ);
-            partial |= _mm512_cmp_ps_mask(dist, rad, _CMP_LT_OQ);
-          }
-          keep = __mmask16(valid & ~culled);
-          inside = __mmask16(~partial);
-        }
-        refine = __mmask16(refine & keep);
-        const __mmask16 selected = __mmask16(keep & ~refine);
+        const Chunk chunk = evaluate16<kCull>(k, ix, base, valid, flag_bits != 0);
+        const __mmask16 refine = chunk.refine, inside = chunk.inside;
+        const __mmask16 selected = __mmask16(chunk.keep & ~refine);
         if (selected) {
           const __m512i chosen = _mm512_maskz_compress_epi32(selected, _mm512_loadu_si512(ix.node + base));
           if (count + 16 <= capacity) _mm512_storeu_si512(nodes + count, chosen);
@@ -181,11 +216,165 @@ FAS_RT_TARGET void cutIndexed512(const Walk512& w, const CutIndex& index, Range*
   visited_out = visited;
 }
 
+// With parents or morph factors: the ranges are taken one at a time (not merged into runs), so
+// a chunk's nodes share their parent and its projected error. Lists of (first, count | inside,
+// parent proj) entries; a level's leaf ranges are (inner node | inside, its proj) entries at the
+// other end of the next list's buffer (a level's next ranges and leaf ranges cover disjoint
+// leaves, so at most leaf_count of both: 24 bytes per leaf for the two buffers, as selectCut's
+// scratch has).
+struct ProjRange {
+  uint32_t first, count;
+  float parent_proj;
+};
+struct LeafRef {
+  uint32_t inner;  // top bit: inside the frustum
+  float proj;      // the inner node's, its leaves' parent
+};
+
+// writeMorph's factor (select.cpp) of sixteen nodes of projected error pn under a parent of pp.
+FAS_RT_INLINE __m512 morph16(const Constants512& k, __m512 pp, __m512 pn, __m512 tau) {
+  __m512 t = _mm512_div_ps(_mm512_sub_ps(pp, tau), _mm512_sub_ps(pp, pn));
+  t = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(t, k.zero, _CMP_GE_OQ), t);  // !(t >= 0): 0, NaN too
+  t = _mm512_mask_mov_ps(t, _mm512_cmp_ps_mask(t, k.one, _CMP_GT_OQ), k.one);
+  return _mm512_mask_mov_ps(k.one, _mm512_cmp_ps_mask(pp, pn, _CMP_GT_OQ), t);
+}
+
+inline float morphFactor(float pp, float pn, float tau) {
+  float t = 1.f;
+  if (pp > pn) {
+    t = (pp - tau) / (pp - pn);
+    if (!(t >= 0.f)) t = 0.f;
+    if (t > 1.f) t = 1.f;
+  }
+  return t;
+}
+
+struct Extras {
+  uint32_t* parents;  // or null
+  float* morph;       // or null
+  float tau;
+  bool leaf_errors_zero;
+};
+
+// Leaves [first, first + n) under `parent` (projected error pp; kNoNode for roots).
+template <bool kCull>
+FAS_RT_INLINE void emitLeavesExtras(const Walk512& w, const Extras& x, uint32_t& count, uint32_t first, uint32_t n,
+                                    bool inside, uint32_t parent, float pp) {
+  uint32_t* const nodes = w.nodes;
+  if ((kCull && !inside) || !x.leaf_errors_zero) {
+    for (uint32_t l = first; l < first + n; ++l) {
+      if (kCull && !inside && frustumTest(w.p, w.v.bounds + 4 * size_t(l)) == 0) continue;
+      nodes[count] = l;
+      if (x.parents) x.parents[count] = parent;
+      if (x.morph)
+        x.morph[count] =
+            parent == kNoNode ? 1.f : morphFactor(pp, x.leaf_errors_zero ? 0.f : projected(w.p, w.v, l), x.tau);
+      ++count;
+    }
+    return;
+  }
+  // Every leaf's projected error is 0: one factor for the whole range.
+  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i parent_v = _mm512_set1_epi32(int(parent));
+  const __m512 t = _mm512_set1_ps(parent == kNoNode ? 1.f : morphFactor(pp, 0.f, x.tau));
+  for (uint32_t o = 0; o < n; o += 16) {
+    const uint32_t room = w.capacity - count - o, left = n - o;
+    storeFirst(nodes + count + o, room, left, _mm512_add_epi32(_mm512_set1_epi32(int(first + o)), lane));
+    if (x.parents) storeFirst(x.parents + count + o, room, left, parent_v);
+    if (x.morph) storeFirst(reinterpret_cast<uint32_t*>(x.morph + count + o), room, left, _mm512_castps_si512(t));
+  }
+  count += n;
+}
+
+template <bool kCull>
+FAS_RT_TARGET void cutIndexedExtras512(const Walk512& w, const CutIndex& index, const Extras& x, void* scratch,
+                                       uint32_t& count_out, uint32_t& visited_out) {
+  const CutIndex ix = index;
+  uint32_t count = 0, visited = 0;
+  uint32_t* const nodes = w.nodes;
+  const uint32_t capacity = w.capacity;
+  Constants512 k;
+  initConstants(k, w.p);
+  const __m512 tau = _mm512_set1_ps(x.tau);
+  const uint32_t entries = w.v.leaf_count + kListSlack;
+  ProjRange* cur = static_cast<ProjRange*>(scratch);
+  ProjRange* next = cur + entries;
+  alignas(64) float proj_of[16];
+
+  visited += ix.root_count - ix.inner_roots;
+  emitLeavesExtras<kCull>(w, x, count, ix.inner_roots, ix.root_count - ix.inner_roots, false, kNoNode, 0.f);
+  uint32_t cur_count = 0;
+  if (ix.inner_roots) cur[cur_count++] = ProjRange{0, ix.inner_roots, 0.f};
+  while (cur_count) {
+    uint32_t next_count = 0, leaf_count = 0;
+    LeafRef* const leaf_end = reinterpret_cast<LeafRef*>(next + entries);  // leaf refs grow down from here
+    for (uint32_t r = 0; r < cur_count; ++r) {
+      const uint32_t first = cur[r].first, end = first + (cur[r].count & kIndex);
+      const bool range_inside = (cur[r].count & kFlag) != 0;
+      const uint32_t parent = ix.parent[first];  // the range's nodes are siblings
+      const __m512 pp = _mm512_set1_ps(cur[r].parent_proj);
+      const __m512i parent_v = _mm512_set1_epi32(int(parent));
+      visited += end - first;
+      for (uint32_t base = first; base < end; base += 16) {
+        const __mmask16 valid = __mmask16(end - base < 16 ? (1u << (end - base)) - 1u : 0xffffu);
+        const Chunk c = evaluate16<kCull>(k, ix, base, valid, range_inside);
+        const __mmask16 selected = __mmask16(c.keep & ~c.refine);
+        if (!(selected | c.refine)) continue;
+        // projected(): e * scale / max(sqrt(d2) - r, kMinDistance), max written so that a NaN
+        // passes as std::max lets it.
+        const __m512 pn = _mm512_div_ps(_mm512_mul_ps(c.e, k.scale),
+                                        _mm512_max_ps(k.min_distance, _mm512_sub_ps(_mm512_sqrt_ps(c.d2), c.r)));
+        if (selected) {
+          const uint32_t n = uint32_t(__builtin_popcount(selected)), room = capacity - count;
+          storeFirst(nodes + count, room, n, _mm512_maskz_compress_epi32(selected, _mm512_loadu_si512(ix.node + base)));
+          if (x.parents) storeFirst(x.parents + count, room, n, parent_v);
+          if (x.morph) {
+            const __m512 t = parent == kNoNode ? k.one : morph16(k, pp, pn, tau);
+            storeFirst(reinterpret_cast<uint32_t*>(x.morph + count), room, n,
+                       _mm512_castps_si512(_mm512_maskz_compress_ps(selected, t)));
+          }
+          count += n;
+        }
+        if (!c.refine) continue;
+        _mm512_store_ps(proj_of, pn);
+        for (uint32_t bits = c.refine; bits; bits &= bits - 1) {
+          const uint32_t j = uint32_t(__builtin_ctz(bits)), i = base + j;
+          const uint32_t inside = (c.inside >> j) & 1u ? kFlag : 0u;
+          if (ix.inner_children[i]) next[next_count++] = ProjRange{ix.first_inner[i], ix.inner_children[i] | inside, proj_of[j]};
+          if (ix.leaf_children[i]) leaf_end[-int32_t(++leaf_count)] = LeafRef{i | inside, proj_of[j]};
+        }
+      }
+    }
+    for (uint32_t j = 1; j <= leaf_count; ++j) {
+      const LeafRef ref = leaf_end[-int32_t(j)];
+      const uint32_t i = ref.inner & kIndex;
+      visited += ix.leaf_children[i];
+      emitLeavesExtras<kCull>(w, x, count, ix.first_leaf[i], ix.leaf_children[i], (ref.inner & kFlag) != 0, ix.node[i],
+                              ref.proj);
+    }
+    std::swap(cur, next);
+    cur_count = next_count;
+  }
+  count_out = count;
+  visited_out = visited;
+}
+
 }  // namespace
 
-void cutIndexedAvx512(CutOutput& out, const HierarchyView& v, const CutIndex& ix, const Prepared& p, Range* list_a,
-                      Range* list_b, Range* leaves, uint32_t& count, uint32_t& visited) {
+void cutIndexedAvx512(CutOutput& out, const HierarchyView& v, const CutIndex& ix, const Prepared& p, void* scratch,
+                      uint32_t& count, uint32_t& visited) {
   const Walk512 w{v, p, out.nodes, out.capacity};
+  if (out.parents || out.morph) {
+    const Extras x{out.parents, out.morph, out.threshold, ix.leaf_errors_zero != 0};
+    if (p.cull) cutIndexedExtras512<true>(w, ix, x, scratch, count, visited);
+    else cutIndexedExtras512<false>(w, ix, x, scratch, count, visited);
+    return;
+  }
+  // selectCut's scratch layout: two level lists, then the floats beside them (free without
+  // morph output), which hold the level's leaf ranges.
+  Range* const list_a = static_cast<Range*>(scratch);
+  Range* const list_b = list_a + v.leaf_count + kListSlack;
+  Range* const leaves = list_b + v.leaf_count + kListSlack;
   if (p.cull) cutIndexed512<true>(w, ix, list_a, list_b, leaves, count, visited);
   else cutIndexed512<false>(w, ix, list_a, list_b, leaves, count, visited);
 }

@@ -229,11 +229,11 @@ Status cutWithBudget(CutOutput& out, const HierarchyView& v, const Prepared& p, 
 // Only call when avx512Available(). With a front (no limit) it writes that too; with slacks,
 // no morph output.
 bool avx512Available();
-// The indexed cut (cut_index.cpp) without parents or morph factors; an output of at least
-// leaf_count entries; three lists of leaf_count + kListSlack ranges (the third for each
-// level's leaf ranges). Only call when avx512Available().
-void cutIndexedAvx512(CutOutput& out, const HierarchyView& v, const CutIndex& ix, const Prepared& p, Range* list_a,
-                      Range* list_b, Range* leaves, uint32_t& count, uint32_t& visited);
+// The indexed cut (cut_index.cpp), with the parents and morph factors the output asks for; an
+// output of at least leaf_count entries and selectScratchBound's scratch, aligned to 8 bytes.
+// Only call when avx512Available().
+void cutIndexedAvx512(CutOutput& out, const HierarchyView& v, const CutIndex& ix, const Prepared& p, void* scratch,
+                      uint32_t& count, uint32_t& visited);
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                           uint32_t limit, bool& over_limit, const MorphLists* morph,
                           const FrontRequest* front = nullptr);

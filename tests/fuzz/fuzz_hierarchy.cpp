@@ -23,6 +23,7 @@
 #include <cstring>
 #include <vector>
 
+#include "fas/runtime/cut_index.h"
 #include "fas/runtime/hierarchy.h"
 #include "fas/runtime/select.h"
 #include "fuzz_common.h"
@@ -276,6 +277,11 @@ void select(Bytes& in, const HierarchyView& v) {
   LevelSelector levels;
   float sphere[4];
   modelBoundingSphere(sphere, v);
+  std::vector<uint8_t> index_memory(cutIndexBytes(v));
+  CutIndex index;
+  const Status index_status = buildCutIndex(index, index_memory.data(), index_memory.size(), v);
+  if (index_status != Status::Ok && index_status != Status::BadTopology) broken("buildCutIndex failed", statusString(index_status));
+  const bool index_ok = index_status == Status::Ok;
   for (int frame = 0; frame < 3 && in.left() > 0; ++frame) {
     std::vector<float> planes;
     const ViewParams params = readParams(in, planes);
@@ -335,6 +341,42 @@ void select(Bytes& in, const HierarchyView& v) {
         }
       }
     } else if (s != Status::BadParams) broken("selectCut failed with enough memory", statusString(s));
+    // Through the inner-node index, where the sibling order allows one: selectCut's entries,
+    // threshold, flags and visits, in another order; each kernel, with and without morph output.
+    if (index_ok) {
+      for (const SelectKernel kernel : {SelectKernel::Avx512, SelectKernel::Scalar}) {
+        for (const bool extras : {true, false}) {
+          setSelectKernelLimit(kernel);
+          std::vector<uint32_t> ix_nodes(bound), ix_parents(bound);
+          std::vector<float> ix_morph(bound);
+          CutOutput ix = out;
+          ix.nodes = ix_nodes.data();
+          ix.parents = ix_parents.data();
+          ix.morph = ix_morph.data();
+          const Status o = selectCutIndexed(ix, v, index, params, scratch.data(), scratch.size());
+          if (o == Status::Ok && !extras) {  // the nodes alone, compared with parents and morph zeroed
+            CutOutput plain = ix;
+            plain.parents = nullptr, plain.morph = nullptr;
+            if (selectCutIndexed(plain, v, index, params, scratch.data(), scratch.size()) != Status::Ok) broken("an indexed cut failed");
+            std::fill(ix_parents.begin(), ix_parents.end(), 0u);
+            std::fill(ix_morph.begin(), ix_morph.end(), 0.f);
+            ix.count = plain.count;
+          }
+          setSelectKernelLimit(SelectKernel::Avx512);
+          bool same = o == s;
+          if (same && s == Status::Ok) {
+            auto want = sortedEntries(out);
+            if (!extras)
+              for (auto& e : want) e[1] = 0, e[2] = 0;
+            std::sort(want.begin(), want.end());
+            same = ix.count == out.count && ix.visited == out.visited && ix.budget_limited == out.budget_limited &&
+                   ix.budget_exceeded == out.budget_exceeded &&
+                   std::memcmp(&ix.threshold, &out.threshold, sizeof(float)) == 0 && sortedEntries(ix) == want;
+          }
+          if (!same) broken("the indexed cut differs from selectCut", kernel == SelectKernel::Avx512 ? "(AVX-512)" : "(scalar)");
+        }
+      }
+    }
     // A budget through the coherent call starts where the previous frame's stopped (when that
     // still holds): the same entries, threshold and flags as selectCut.
     const bool budgeted = s == Status::Ok && params.surfel_budget != 0;

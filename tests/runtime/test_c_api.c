@@ -21,6 +21,8 @@ int fasCApiCheck(void) {
   static const float level_error[2] = {0.f, 2.f};
   static const uint32_t level_size[2] = {3, 1};
   unsigned char scratch[512];
+  static unsigned char index_memory[2048];
+  fas_cut_index index;
   uint32_t nodes[3], parents[3], state_memory[12];
   int best_kernel;
   float morph[3], sphere[4];
@@ -100,6 +102,17 @@ int fasCApiCheck(void) {
   CHECK(fas_select_cut(&out, &view, &params, scratch, sizeof(scratch)) == FAS_OK);
   CHECK(out.count == 2 && out.budget_limited);
   params.surfel_budget = 0;
+
+  /* The inner-node index: the same cut (leaves 2, 3, 4 at a fine threshold, in its own order). */
+  CHECK(fas_cut_index_bytes(&view) <= sizeof(index_memory));
+  CHECK(fas_build_cut_index(&index, index_memory, sizeof(index_memory), &view) == FAS_OK);
+  CHECK(index.inner_count == 2 && index.inner_roots == 1);
+  CHECK(fas_build_cut_index(&index, index_memory, 16, &view) == FAS_BUFFER_TOO_SMALL);
+  CHECK(fas_build_cut_index(&index, index_memory, sizeof(index_memory), &view) == FAS_OK);
+  CHECK(fas_select_cut_indexed(&out, &view, &index, &params, scratch, sizeof(scratch)) == FAS_OK);
+  CHECK(out.count == 3);
+  for (i = 0; i < out.count; ++i) CHECK(child_count[nodes[i]] == 0 && parents[i] == parent[nodes[i]]);
+  CHECK(fas_select_cut_indexed(&out, &view, NULL, &params, scratch, sizeof(scratch)) == FAS_BAD_PARAMS);
 
   CHECK(fas_cut_state_bytes(&view) <= sizeof(state_memory));
   CHECK(fas_init_cut_state(&state, state_memory, sizeof(state_memory), &view) == FAS_OK);

@@ -6,7 +6,7 @@
 // and a leaf is never refined: without culling (or under a parent whose sphere is inside the
 // frustum) it is selected whatever its record says. So the cut only has to evaluate inner
 // nodes. The index copies their spheres, errors and child links into arrays of their own, in
-// the view's order (40 bytes per inner node, 18.7 MB for that torus against its 377 MB of node
+// the view's order (44 bytes per inner node, 20.6 MB for that torus against its 377 MB of node
 // arrays), and a refined node emits its leaf children as one range of indices without reading
 // them. Leaves are read only to test them against the frustum under a parent that crosses it,
 // or, for morph factors, when a leaf's error is not 0.
@@ -38,6 +38,7 @@ struct CutIndex {
   const float* radius = nullptr;
   const float* error = nullptr;
   const uint32_t* node = nullptr;         // view index of inner node i
+  const uint32_t* parent = nullptr;       // view index of its parent, kNoNode for roots
   const uint32_t* first_inner = nullptr;  // index (in this index) of its first inner child
   const uint32_t* inner_children = nullptr;
   const uint32_t* first_leaf = nullptr;   // view index of its first leaf child
@@ -54,9 +55,8 @@ size_t cutIndexBytes(const HierarchyView& view);
 Status buildCutIndex(CutIndex& index, void* memory, size_t bytes, const HierarchyView& view);
 
 // selectCut (select.h) through the index: the same nodes, parents, morph factors, threshold,
-// flags and `visited`, in another order (a refined node's leaf children come right after the
-// selections of its level, not in the next level's pass). Same output, scratch and parameter
-// rules as selectCut; the index must come from this view (Status::BadParams otherwise). A
+// flags and `visited`, in another order (leaves are written when their parent refines, not in
+// the next level's pass). Same output, scratch and parameter rules as selectCut; the index must come from this view (Status::BadParams otherwise). A
 // surfel budget, or an output shorter than selectCutBound(view), is passed on to selectCut.
 Status selectCutIndexed(CutOutput& out, const HierarchyView& view, const CutIndex& index,
                         const ViewParams& params, void* scratch, size_t scratch_bytes);

@@ -94,6 +94,14 @@ typedef struct fas_cut_state {
   uint32_t budget_bucket; /* where the last binding budget stopped, FAS_NO_NODE for none */
 } fas_cut_state;
 
+/* Mirrors fas::rt::CutIndex (cut_index.h): the inner-node index, set by fas_build_cut_index
+ * into caller memory and then only read. */
+typedef struct fas_cut_index {
+  uint32_t node_count, leaf_count, inner_count, inner_roots, root_count, leaf_errors_zero;
+  const float *x, *y, *z, *radius, *error;
+  const uint32_t *node, *parent, *first_inner, *inner_children, *first_leaf, *leaf_children;
+} fas_cut_index;
+
 typedef struct fas_level_selector {
   uint32_t level;   /* FAS_NO_NODE before the first call */
   float hysteresis; /* e.g. 0.1 */
@@ -126,6 +134,14 @@ size_t fas_select_scratch_bound(const fas_hierarchy_view* view);
 fas_status fas_select_cut(fas_cut_output* out, const fas_hierarchy_view* view,
                           const fas_view_params* params, void* scratch, size_t scratch_bytes);
 
+/* The inner-node index of cut_index.h: built once at load time (fas_cut_index_bytes bytes, for a
+ * validated view whose inner nodes precede the leaves in every sibling group, as fas-bake
+ * writes them; FAS_BAD_TOPOLOGY otherwise), then fas_select_cut_indexed gives fas_select_cut's
+ * cut, reading only the inner nodes. */
+size_t fas_cut_index_bytes(const fas_hierarchy_view* view);
+fas_status fas_build_cut_index(fas_cut_index* index, void* memory, size_t bytes, const fas_hierarchy_view* view);
+fas_status fas_select_cut_indexed(fas_cut_output* out, const fas_hierarchy_view* view, const fas_cut_index* index,
+                                  const fas_view_params* params, void* scratch, size_t scratch_bytes);
 size_t fas_cut_state_bytes(const fas_hierarchy_view* view);
 fas_status fas_init_cut_state(fas_cut_state* state, void* memory, size_t bytes,
                               const fas_hierarchy_view* view);
