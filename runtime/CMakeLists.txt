@@ -8,6 +8,7 @@ target_sources(fas_runtime PRIVATE
   src/cut_avx2.cpp
   src/cut_avx512.cpp
   src/cut_index.cpp
+  src/cut_index_avx2.cpp
   src/cut_index_avx512.cpp
   src/c_api.cpp
 )

@@ -17,6 +17,10 @@
 // through selectCutCoherent, whose CutState keeps where the last budget stopped so that the
 // next frame starts there (docs/runtime.md, "Budget").
 //
+// Where the asset allows (fas-bake's sibling order), the load step also builds the inner-node
+// index (cut_index.h) and the frames without a budget cut through it: the same cut, reading
+// only the inner nodes (docs/runtime.md, "The inner-node index").
+//
 // Usage: engine_integration [--asset FILE] [--leaves N] [--frames F] [--budget N]
 
 #include <chrono>
@@ -26,6 +30,7 @@
 #include <cstring>
 #include <vector>
 
+#include "fas/runtime/cut_index.h"
 #include "fas/runtime/select.h"
 #include "runtime/synthetic_hierarchy.h"
 #if __has_include("fas/formats/asset_reader.h")
@@ -95,6 +100,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "initCutState failed\n");
     return 2;
   }
+  // The inner-node index, built once (caller memory); a hierarchy whose leaves come before an
+  // inner sibling has none, and its frames take selectCut.
+  std::vector<uint8_t> index_memory(fas::rt::cutIndexBytes(view));
+  fas::rt::CutIndex index;
+  const bool indexed =
+      fas::rt::buildCutIndex(index, index_memory.data(), index_memory.size(), view) == fas::rt::Status::Ok;
+  if (indexed) std::printf("inner-node index: %u inner nodes, %.1f MB\n", index.inner_count, index_memory.size() / 1e6);
+  else std::printf("inner-node index: not built (a leaf before an inner sibling); cuts from the roots\n");
   fas::rt::LevelSelector level_state;
   float model_sphere[4];
   fas::rt::modelBoundingSphere(model_sphere, view);
@@ -133,8 +146,9 @@ int main(int argc, char** argv) {
     // factors of the coherent cut"), and with a binding budget, whose state carries where it
     // stopped.
     const fas::rt::Status s =
-        budget ? fas::rt::selectCutCoherent(out, cut_state, view, params, scratch.data(), scratch.size())
-               : fas::rt::selectCut(out, view, params, scratch.data(), scratch.size());
+        budget    ? fas::rt::selectCutCoherent(out, cut_state, view, params, scratch.data(), scratch.size())
+        : indexed ? fas::rt::selectCutIndexed(out, view, index, params, scratch.data(), scratch.size())
+                  : fas::rt::selectCut(out, view, params, scratch.data(), scratch.size());
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (s != fas::rt::Status::Ok) {
       std::fprintf(stderr, "frame %u: %s\n", f, fas::rt::statusString(s));

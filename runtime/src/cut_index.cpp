@@ -13,7 +13,6 @@
 #include "fas/runtime/cut_index.h"
 #include "select_internal.h"
 
-
 namespace fas {
 namespace rt {
 namespace {
@@ -21,6 +20,7 @@ namespace {
 using detail::kFlag;
 using detail::kIndex;
 using detail::kListSlack;
+using detail::morphFactor;
 using detail::Prepared;
 using detail::Range;
 
@@ -35,17 +35,6 @@ inline float projectedInner(const Prepared& p, const CutIndex& ix, uint32_t i) {
   const float dx = ix.x[i] - p.eye[0], dy = ix.y[i] - p.eye[1], dz = ix.z[i] - p.eye[2];
   const float d = std::max(std::sqrt(dx * dx + dy * dy + dz * dz) - ix.radius[i], kMinDistance);
   return ix.error[i] * p.scale / d;
-}
-
-// writeMorph's factor (select.cpp) for a node of projected error pn under a parent of pp.
-inline float morphFactor(float pp, float pn, float tau) {
-  float t = 1.f;
-  if (pp > pn) {
-    t = (pp - tau) / (pp - pn);
-    if (!(t >= 0.f)) t = 0.f;  // also catches NaN from inf - inf
-    if (t > 1.f) t = 1.f;
-  }
-  return t;
 }
 
 struct IndexedWalk {
@@ -178,7 +167,8 @@ Status buildCutIndex(CutIndex& index, void* memory, size_t bytes, const Hierarch
     while (rank_at < first) rank += v.child_count[rank_at++] != 0;
     const float* b = v.bounds + 4 * size_t(n);
     x[i] = b[0], y[i] = b[1], z[i] = b[2], radius[i] = b[3], error[i] = v.error[n];
-    node[i] = n, parent[i] = v.parent[n], first_inner[i] = rank, inner_children[i] = k, first_leaf[i] = first + k, leaf_children[i] = c - k;
+    node[i] = n, parent[i] = v.parent[n];
+    first_inner[i] = rank, inner_children[i] = k, first_leaf[i] = first + k, leaf_children[i] = c - k;
     ++i;
   }
   if (i != inner) return Status::BadCounts;
@@ -202,7 +192,11 @@ Status selectCutIndexed(CutOutput& out, const HierarchyView& view, const CutInde
                              !index.parent || !index.first_inner || !index.inner_children || !index.first_leaf ||
                              !index.leaf_children)))
     return Status::BadParams;
-  if (params.surfel_budget || out.capacity < selectCutBound(view))
+  // A budget and a short output are selectCut's cases; so are parents and morph factors on a
+  // CPU with AVX2 but not AVX-512, where selectCut's AVX2 kernel writes them beside the nodes
+  // and the scalar indexed loop was 1.5-3x slower than it (Igea and the 10M torus, 10k-300k).
+  if (params.surfel_budget || out.capacity < selectCutBound(view) ||
+      ((out.parents || out.morph) && selectKernel() == SelectKernel::Avx2))
     return selectCut(out, view, params, scratch, scratch_bytes);
   Prepared p;
   void* aligned = nullptr;
@@ -214,10 +208,12 @@ Status selectCutIndexed(CutOutput& out, const HierarchyView& view, const CutInde
   Range* const list_b = list_a + view.leaf_count + kListSlack;
   float* const proj_a = reinterpret_cast<float*>(list_b + view.leaf_count + kListSlack);
   float* const proj_b = proj_a + view.leaf_count + kListSlack;
-  void* const scratch_lists = aligned;
   IndexedWalk w{out, view, index, p};
-  if (selectKernel() == SelectKernel::Avx512) {
-    detail::cutIndexedAvx512(out, view, index, p, scratch_lists, w.count, w.visited);
+  const SelectKernel kernel = selectKernel();
+  if (kernel == SelectKernel::Avx512) {
+    detail::cutIndexedAvx512(out, view, index, p, aligned, w.count, w.visited);
+  } else if (kernel == SelectKernel::Avx2) {
+    detail::cutIndexedAvx2(out, view, index, p, aligned, w.count, w.visited);
   } else if (out.parents || out.morph) {
     p.cull ? cutIndexedScalar<true, true>(w, list_a, list_b, proj_a, proj_b)
            : cutIndexedScalar<false, true>(w, list_a, list_b, proj_a, proj_b);

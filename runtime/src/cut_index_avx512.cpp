@@ -127,6 +127,19 @@ FAS_RT_INLINE Chunk evaluate16(const Constants512& k, const CutIndex& ix, uint32
   return c;
 }
 
+// The (first, count) ranges of the lanes in `mask` appended to list at n: two whole stores of
+// eight ranges each (the lists keep kListSlack ranges of room).
+FAS_RT_INLINE void appendRanges16(const Constants512& k, Range* list, uint32_t& n, __mmask16 mask, const uint32_t* first,
+                                  __m512i count) {
+  if (!mask) return;
+  const __m512i f = _mm512_maskz_compress_epi32(mask, _mm512_loadu_si512(first));
+  const __m512i c = _mm512_maskz_compress_epi32(mask, count);
+  uint32_t* dst = &list[n].first;
+  _mm512_storeu_si512(dst, _mm512_permutex2var_epi32(f, k.pairs_lo, c));
+  _mm512_storeu_si512(dst + 16, _mm512_permutex2var_epi32(f, k.pairs_hi, c));
+  n += uint32_t(__builtin_popcount(mask));
+}
+
 // A whole-vector store of the first `n` lanes at dst, masked where fewer than sixteen entries
 // of room are left.
 FAS_RT_INLINE void storeFirst(uint32_t* dst, uint32_t room, uint32_t n, __m512i v) {
@@ -144,7 +157,7 @@ FAS_RT_TARGET void cutIndexed512(const Walk512& w, const CutIndex& index, Range*
   const uint32_t capacity = w.capacity;
   Constants512 k;
   initConstants(k, p);
-  const __m512i flag = k.flag, izero = k.izero, lane = k.lane, pairs_lo = k.pairs_lo, pairs_hi = k.pairs_hi;
+  const __m512i flag = k.flag, izero = k.izero, lane = k.lane;
 
   visited += ix.root_count - ix.inner_roots;
   emitLeaves512<kCull>(w, count, ix.inner_roots, ix.root_count - ix.inner_roots, false);
@@ -172,28 +185,14 @@ FAS_RT_TARGET void cutIndexed512(const Walk512& w, const CutIndex& index, Range*
           count += uint32_t(__builtin_popcount(selected));
         }
         if (!refine) continue;
-        // The inner children as (first, count | inside) ranges (whole stores: kListSlack).
+        // The inner children as (first, count | inside) ranges, and the leaf children as ranges
+        // of the level's leaf list, written out below.
         const __m512i inner_n = _mm512_loadu_si512(ix.inner_children + base);
-        const __mmask16 with_inner = __mmask16(refine & _mm512_cmpneq_epi32_mask(inner_n, izero));
-        if (with_inner) {
-          const __m512i f = _mm512_maskz_compress_epi32(with_inner, _mm512_loadu_si512(ix.first_inner + base));
-          const __m512i c = _mm512_maskz_compress_epi32(with_inner, _mm512_mask_or_epi32(inner_n, inside, inner_n, flag));
-          uint32_t* dst = &next[next_count].first;
-          _mm512_storeu_si512(dst, _mm512_permutex2var_epi32(f, pairs_lo, c));
-          _mm512_storeu_si512(dst + 16, _mm512_permutex2var_epi32(f, pairs_hi, c));
-          next_count += uint32_t(__builtin_popcount(with_inner));
-        }
-        // And their leaf children as ranges of the level's leaf list, written out below.
         const __m512i leaf_n = _mm512_loadu_si512(ix.leaf_children + base);
-        const __mmask16 with_leaves = __mmask16(refine & _mm512_cmpneq_epi32_mask(leaf_n, izero));
-        if (with_leaves) {
-          const __m512i f = _mm512_maskz_compress_epi32(with_leaves, _mm512_loadu_si512(ix.first_leaf + base));
-          const __m512i c = _mm512_maskz_compress_epi32(with_leaves, _mm512_mask_or_epi32(leaf_n, inside, leaf_n, flag));
-          uint32_t* dst = &leaves[leaf_ranges].first;
-          _mm512_storeu_si512(dst, _mm512_permutex2var_epi32(f, pairs_lo, c));
-          _mm512_storeu_si512(dst + 16, _mm512_permutex2var_epi32(f, pairs_hi, c));
-          leaf_ranges += uint32_t(__builtin_popcount(with_leaves));
-        }
+        appendRanges16(k, next, next_count, __mmask16(refine & _mm512_cmpneq_epi32_mask(inner_n, izero)),
+                       ix.first_inner + base, _mm512_mask_or_epi32(inner_n, inside, inner_n, flag));
+        appendRanges16(k, leaves, leaf_ranges, __mmask16(refine & _mm512_cmpneq_epi32_mask(leaf_n, izero)),
+                       ix.first_leaf + base, _mm512_mask_or_epi32(leaf_n, inside, leaf_n, flag));
       }
     }
     // The level's leaves: mostly one store of sixteen indices per range, of which the first n
@@ -237,16 +236,6 @@ FAS_RT_INLINE __m512 morph16(const Constants512& k, __m512 pp, __m512 pn, __m512
   t = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(t, k.zero, _CMP_GE_OQ), t);  // !(t >= 0): 0, NaN too
   t = _mm512_mask_mov_ps(t, _mm512_cmp_ps_mask(t, k.one, _CMP_GT_OQ), k.one);
   return _mm512_mask_mov_ps(k.one, _mm512_cmp_ps_mask(pp, pn, _CMP_GT_OQ), t);
-}
-
-inline float morphFactor(float pp, float pn, float tau) {
-  float t = 1.f;
-  if (pp > pn) {
-    t = (pp - tau) / (pp - pn);
-    if (!(t >= 0.f)) t = 0.f;
-    if (t > 1.f) t = 1.f;
-  }
-  return t;
 }
 
 struct Extras {

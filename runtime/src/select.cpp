@@ -287,13 +287,7 @@ void writeMorph(CutOutput& out, const HierarchyView& v, const Prepared& p) {
         last_parent = parent;
         last_pp = projected(p, v, parent);
       }
-      const float pp = last_pp;
-      const float pn = projected(p, v, n);
-      if (pp > pn) {
-        t = (pp - tau) / (pp - pn);
-        if (!(t >= 0.f)) t = 0.f;  // also catches NaN from inf - inf
-        if (t > 1.f) t = 1.f;
-      }
+      t = detail::morphFactor(last_pp, projected(p, v, n), tau);
     }
     out.morph[i] = t;
   }

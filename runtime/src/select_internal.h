@@ -66,6 +66,18 @@ inline float projected(const Prepared& p, const HierarchyView& v, uint32_t n) {
   return v.error[n] * p.scale / d;
 }
 
+// writeMorph's factor (select.h gives the formula) of a node of projected error pn under a
+// parent of pp, at threshold tau.
+inline float morphFactor(float pp, float pn, float tau) {
+  float t = 1.f;
+  if (pp > pn) {
+    t = (pp - tau) / (pp - pn);
+    if (!(t >= 0.f)) t = 0.f;  // also catches NaN from inf - inf
+    if (t > 1.f) t = 1.f;
+  }
+  return t;
+}
+
 // For the indexed cut (cut_index.cpp): prepare() (the parameters checked and turned into a
 // Prepared), the output reset and the output and scratch checks every selectCut starts with,
 // and the scratch aligned to 8 bytes.
@@ -234,6 +246,10 @@ bool avx512Available();
 // Only call when avx512Available().
 void cutIndexedAvx512(CutOutput& out, const HierarchyView& v, const CutIndex& ix, const Prepared& p, void* scratch,
                       uint32_t& count, uint32_t& visited);
+// The same without parents or morph factors, eight nodes at a time (cut_index_avx2.cpp). Only
+// call when avx2Available().
+void cutIndexedAvx2(CutOutput& out, const HierarchyView& v, const CutIndex& ix, const Prepared& p, void* scratch,
+                    uint32_t& count, uint32_t& visited);
 Status cutFromRootsAvx512(CutOutput& out, const HierarchyView& v, const Prepared& p, Range* list_a, Range* list_b,
                           uint32_t limit, bool& over_limit, const MorphLists* morph,
                           const FrontRequest* front = nullptr);

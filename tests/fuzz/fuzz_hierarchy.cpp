@@ -343,8 +343,9 @@ void select(Bytes& in, const HierarchyView& v) {
     } else if (s != Status::BadParams) broken("selectCut failed with enough memory", statusString(s));
     // Through the inner-node index, where the sibling order allows one: selectCut's entries,
     // threshold, flags and visits, in another order; each kernel, with and without morph output.
+    const bool binding = s == Status::Ok && (out.budget_limited || out.budget_exceeded);
     if (index_ok) {
-      for (const SelectKernel kernel : {SelectKernel::Avx512, SelectKernel::Scalar}) {
+      for (const SelectKernel kernel : {SelectKernel::Avx512, SelectKernel::Avx2, SelectKernel::Scalar}) {
         for (const bool extras : {true, false}) {
           setSelectKernelLimit(kernel);
           std::vector<uint32_t> ix_nodes(bound), ix_parents(bound);
@@ -369,11 +370,15 @@ void select(Bytes& in, const HierarchyView& v) {
             if (!extras)
               for (auto& e : want) e[1] = 0, e[2] = 0;
             std::sort(want.begin(), want.end());
-            same = ix.count == out.count && ix.visited == out.visited && ix.budget_limited == out.budget_limited &&
+            // (A binding budget is selectCut's, whose visits depend on the kernel, as above.)
+            same = ix.count == out.count && (binding || ix.visited == out.visited) &&
+                   ix.budget_limited == out.budget_limited &&
                    ix.budget_exceeded == out.budget_exceeded &&
                    std::memcmp(&ix.threshold, &out.threshold, sizeof(float)) == 0 && sortedEntries(ix) == want;
           }
-          if (!same) broken("the indexed cut differs from selectCut", kernel == SelectKernel::Avx512 ? "(AVX-512)" : "(scalar)");
+          if (!same)
+            broken("the indexed cut differs from selectCut",
+                   kernel == SelectKernel::Avx512 ? "(AVX-512)" : kernel == SelectKernel::Avx2 ? "(AVX2)" : "(scalar)");
         }
       }
     }

@@ -16,6 +16,7 @@
 
 #include "fas/runtime/cut_index.h"
 #include "fas/runtime/select.h"
+#include "random_views.h"
 #include "synthetic_hierarchy.h"
 
 using fas::rt::CutIndex;
@@ -24,20 +25,11 @@ using fas::rt::HierarchyView;
 using fas::rt::SelectKernel;
 using fas::rt::Status;
 using fas::rt::ViewParams;
+using fas::test::randomFrustum;
+using fas::test::Rng;
 using fas::test::SyntheticHierarchy;
 
 namespace {
-
-struct Rng {
-  uint64_t state;
-  float uniform(float lo, float hi) {
-    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    z ^= z >> 31;
-    return lo + (hi - lo) * float(z >> 40) * (1.f / 16777216.f);
-  }
-};
 
 // The same tree renumbered breadth-first with inner nodes before leaves among the roots and in
 // every sibling group, as fas-bake orders them (the synthetic kd trees mix them).
@@ -126,12 +118,6 @@ ViewParams params(const glm::vec3& eye, float pixel_error) {
   return p;
 }
 
-void randomFrustum(Rng& rng, float planes[24], const glm::vec3& eye, const float sphere[4]) {
-  const glm::vec3 target(sphere[0] + rng.uniform(-sphere[3], sphere[3]), sphere[1], sphere[2]);
-  const glm::mat4 vp = glm::perspective(rng.uniform(0.3f, 1.5f), 1.5f, 0.01f, 50.f * sphere[3] + 1.f) *
-                       glm::lookAt(eye, target + glm::vec3(0.f, 0.f, 1e-3f), glm::vec3(0, 0, 1));
-  fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
-}
 
 }  // namespace
 
@@ -140,9 +126,11 @@ TEST_CASE("selectCutIndexed gives selectCut's nodes, parents, morph factors and 
     ~RestoreSimd() { fas::rt::setSelectSimd(true); }
   } restore;
   std::vector<SelectKernel> kernels{SelectKernel::Scalar};
-  fas::rt::setSelectKernelLimit(SelectKernel::Avx512);
-  if (fas::rt::selectKernel() == SelectKernel::Avx512) kernels.push_back(SelectKernel::Avx512);
-  else WARN("no AVX-512 on this CPU: only the scalar indexed loop is compared");
+  for (const SelectKernel k : {SelectKernel::Avx2, SelectKernel::Avx512}) {
+    fas::rt::setSelectKernelLimit(k);
+    if (fas::rt::selectKernel() == k) kernels.push_back(k);
+  }
+  if (kernels.size() < 3) WARN("this CPU lacks AVX2 or AVX-512: fewer indexed kernels are compared");
 
   Rng rng{91};
   const uint32_t count = 3000;
@@ -189,7 +177,7 @@ TEST_CASE("selectCutIndexed gives selectCut's nodes, parents, morph factors and 
       REQUIRE(fas::rt::selectCut(a, v, p, ref.scratch.data(), ref.scratch.size()) == Status::Ok);
       const std::vector<Entry> expected = ref.entries(a);
       for (const SelectKernel kernel : kernels) {
-        INFO((kernel == SelectKernel::Avx512 ? "AVX-512" : "scalar"));
+        INFO((kernel == SelectKernel::Avx512 ? "AVX-512" : kernel == SelectKernel::Avx2 ? "AVX2" : "scalar"));
         fas::rt::setSelectKernelLimit(kernel);
         for (int outputs = 0; outputs < 3; ++outputs) {  // nodes only, + parents, + morph factors
           CutOutput b = got.output(outputs >= 1, outputs >= 2);

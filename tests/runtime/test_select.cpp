@@ -10,6 +10,7 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include "cut_checks.h"
+#include "random_views.h"
 #include "fas/runtime/select.h"
 #include "synthetic_hierarchy.h"
 
@@ -22,6 +23,8 @@ using fas::rt::Status;
 using fas::rt::ViewParams;
 using fas::test::checkPartition;
 using fas::test::makeGridHierarchy;
+using fas::test::randomFrustum;
+using fas::test::Rng;
 
 namespace {
 
@@ -184,18 +187,6 @@ ReferenceBudgetCut referenceBudgetCut(const HierarchyView& v, const ViewParams& 
   return r;
 }
 
-// SplitMix64 for camera paths.
-struct Rng {
-  uint64_t state;
-  float uniform(float lo, float hi) {
-    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    z ^= z >> 31;
-    return lo + (hi - lo) * float(z >> 40) * (1.f / 16777216.f);
-  }
-};
-
 // Random disks in [0, extent]^3, radii 0.1 to 2, for kd hierarchies.
 struct RandomDisks {
   std::vector<float> positions, radii;
@@ -209,13 +200,6 @@ RandomDisks randomDisks(Rng& rng, uint32_t count, float extent) {
   return d;
 }
 
-// Planes of a random perspective frustum from `eye` towards the model's sphere.
-void randomFrustum(Rng& rng, float planes[24], const glm::vec3& eye, const float sphere[4]) {
-  const glm::vec3 target(sphere[0] + rng.uniform(-sphere[3], sphere[3]), sphere[1], sphere[2]);
-  const glm::mat4 vp = glm::perspective(rng.uniform(0.3f, 1.5f), 1.5f, 0.01f, 50.f * sphere[3] + 1.f) *
-                       glm::lookAt(eye, target + glm::vec3(0.f, 0.f, 1e-3f), glm::vec3(0, 0, 1));
-  fas::rt::frustumPlanesFromMatrix(planes, glm::value_ptr(vp));
-}
 
 }  // namespace
 

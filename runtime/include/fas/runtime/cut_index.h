@@ -56,8 +56,10 @@ Status buildCutIndex(CutIndex& index, void* memory, size_t bytes, const Hierarch
 
 // selectCut (select.h) through the index: the same nodes, parents, morph factors, threshold,
 // flags and `visited`, in another order (leaves are written when their parent refines, not in
-// the next level's pass). Same output, scratch and parameter rules as selectCut; the index must come from this view (Status::BadParams otherwise). A
-// surfel budget, or an output shorter than selectCutBound(view), is passed on to selectCut.
+// the next level's pass). Same output, scratch and parameter rules as selectCut; the index must
+// come from this view (Status::BadParams otherwise). A surfel budget, an output shorter than
+// selectCutBound(view), or parents or morph factors on a CPU with AVX2 but not AVX-512, are
+// passed on to selectCut.
 Status selectCutIndexed(CutOutput& out, const HierarchyView& view, const CutIndex& index,
                         const ViewParams& params, void* scratch, size_t scratch_bytes);
 
