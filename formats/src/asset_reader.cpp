@@ -470,7 +470,7 @@ bool Reader::read(const uint8_t* data, size_t size, ReadAsset& out) {
     for (const Json& e : *required) {
       const std::string n = e.is_string() ? e.get<std::string>() : std::string("?");
       if (n != "EXT_meshopt_compression" && n != "KHR_mesh_quantization")
-        return fail("required extension " + n + " is not supported");
+        return fail("required extension " + printableText(n) + " is not supported");
     }
   }
   if (!error_.empty()) return false;

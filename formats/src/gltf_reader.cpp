@@ -162,7 +162,7 @@ void precheckJson(const Json& root, const GlbView* glb) {
   const auto version = asset->find("version");
   if (version == asset->end() || !version->is_string()) fail("not a glTF 2.0 file (no asset.version)");
   const std::string v = version->get<std::string>();
-  if (v.rfind("2.", 0) != 0) fail("glTF version " + v + " is not supported (only glTF 2.x)");
+  if (v.rfind("2.", 0) != 0) fail("glTF version " + printableText(v) + " is not supported (only glTF 2.x)");
 
   if (const auto req = root.find("extensionsRequired"); req != root.end()) {
     if (!req->is_array()) fail("'extensionsRequired' is not an array");
@@ -178,7 +178,7 @@ void precheckJson(const Json& root, const GlbView* glb) {
         hint = " (compressed geometry: decompress the file first)";
       else if (name == "KHR_texture_basisu" || name == "EXT_texture_webp" || name == "MSFT_texture_dds")
         hint = " (only PNG and JPEG textures are read)";
-      fail("requires extension " + name + ", which is not supported" + hint);
+      fail("requires extension " + printableText(name) + ", which is not supported" + hint);
     }
   }
 

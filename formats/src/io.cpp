@@ -125,6 +125,15 @@ bool writeFileAtomic(const std::string& path, const void* data, size_t size, std
   return writeFilesAtomic({file}, error);
 }
 
+std::string printableText(const std::string& text) {
+  constexpr size_t kMaxChars = 80;
+  std::string out = text.size() > kMaxChars ? text.substr(0, kMaxChars) : text;
+  for (char& c : out)
+    if (c < 0x20 || c > 0x7e) c = '?';
+  if (text.size() > kMaxChars) out += "...";
+  return out;
+}
+
 std::string fileExtension(const std::string& path) {
   const size_t slash = path.find_last_of("/\\");
   const size_t dot = path.find_last_of('.');

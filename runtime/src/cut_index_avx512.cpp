@@ -2,13 +2,16 @@
 // The index keeps each field in an array of its own, so a chunk is five plain vector loads
 // (no transpose); the links are loaded only for a chunk that selects or refines. The tests are
 // the scalar loop's operations in its order (the runtime is built with -ffp-contract=off), so
-// the decisions and `visited` are bit-identical. A chunk's selected nodes are written before
-// the leaves of its refined ones, so the order differs from the scalar loop's (not the set).
+// the decisions and `visited` are bit-identical. A level's selected inner nodes are written
+// before its leaves, so the order differs from the scalar loop's (not the set).
+// Two kernels: nodes only (cutIndexed512, consecutive ranges merged into runs), and with
+// parents or morph factors (cutIndexedExtras512, one range at a time).
 
 #include <utility>
 
 #include "fas/runtime/cut_index.h"
 #include "select_internal.h"
+
 
 #if (defined(__x86_64__) || defined(_M_X64)) && (defined(__GNUC__) || defined(__clang__))
 #define FAS_RT_AVX512 1
@@ -140,6 +143,16 @@ FAS_RT_INLINE void appendRanges16(const Constants512& k, Range* list, uint32_t& 
   n += uint32_t(__builtin_popcount(mask));
 }
 
+// The lines of an inner node's fields that a chunk from it reads first.
+FAS_RT_PREFETCH void prefetchInner(const CutIndex& ix, uint32_t i) {
+  __builtin_prefetch(ix.x + i);
+  __builtin_prefetch(ix.y + i);
+  __builtin_prefetch(ix.z + i);
+  __builtin_prefetch(ix.radius + i);
+  __builtin_prefetch(ix.error + i);
+  __builtin_prefetch(ix.node + i);
+}
+
 // A whole-vector store of the first `n` lanes at dst, masked where fewer than sixteen entries
 // of room are left.
 FAS_RT_INLINE void storeFirst(uint32_t* dst, uint32_t room, uint32_t n, __m512i v) {
@@ -172,6 +185,9 @@ FAS_RT_TARGET void cutIndexed512(const Walk512& w, const CutIndex& index, Range*
       uint32_t end = first + (cur[r].count & kIndex);
       while (r + 1 < cur_count && cur[r + 1].first == end && (cur[r + 1].count & kFlag) == flag_bits)
         end += cur[++r].count & kIndex;
+      // The first lines of the run kPrefetchDistance ranges ahead (on the baked 10M torus the
+      // 10k and 100k cuts took 10-20% less time with it).
+      if (r + kPrefetchDistance < cur_count) prefetchInner(ix, cur[r + kPrefetchDistance].first);
       visited += end - first;
       for (uint32_t base = first; base < end; base += 16) {
         const __mmask16 valid = __mmask16(end - base < 16 ? (1u << (end - base)) - 1u : 0xffffu);

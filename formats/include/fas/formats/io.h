@@ -44,4 +44,8 @@ bool writeFileAtomic(const std::string& path, const void* data, size_t size, std
 // Lower-case extension with the dot (".ply"), or "" when there is none.
 std::string fileExtension(const std::string& path);
 
+// A string read from a file, fit for a one-line error message: bytes outside printable ASCII
+// become '?', and past 80 characters it is cut off with "...".
+std::string printableText(const std::string& text);
+
 }  // namespace fas
