@@ -358,10 +358,12 @@ void select(Bytes& in, const HierarchyView& v) {
           if (o == Status::Ok && !extras) {  // the nodes alone, compared with parents and morph zeroed
             CutOutput plain = ix;
             plain.parents = nullptr, plain.morph = nullptr;
-            if (selectCutIndexed(plain, v, index, params, scratch.data(), scratch.size()) != Status::Ok) broken("an indexed cut failed");
+            if (selectCutIndexed(plain, v, index, params, scratch.data(), scratch.size()) != Status::Ok)
+              broken("an indexed cut failed without morph output");
             std::fill(ix_parents.begin(), ix_parents.end(), 0u);
             std::fill(ix_morph.begin(), ix_morph.end(), 0.f);
-            ix.count = plain.count;
+            ix.count = plain.count, ix.visited = plain.visited, ix.threshold = plain.threshold;
+            ix.budget_limited = plain.budget_limited, ix.budget_exceeded = plain.budget_exceeded;
           }
           setSelectKernelLimit(SelectKernel::Avx512);
           bool same = o == s;
