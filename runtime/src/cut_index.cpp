@@ -102,7 +102,7 @@ void cutIndexedScalar(IndexedWalk& w, Range* cur, Range* next, float* cur_proj, 
         if (!refine) {
           w.out.nodes[w.count] = n;
           if (kExtras) {
-            const uint32_t parent = w.v.parent[n];
+            const uint32_t parent = ix.parent[i];
             if (w.out.parents) w.out.parents[w.count] = parent;
             if (w.out.morph)
               w.out.morph[w.count] =

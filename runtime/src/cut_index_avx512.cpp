@@ -48,6 +48,13 @@ struct Walk512 {
   uint32_t capacity;
 };
 
+// A whole-vector store of the first `n` lanes at dst, masked where fewer than sixteen entries
+// of room are left.
+FAS_RT_INLINE void storeFirst(uint32_t* dst, uint32_t room, uint32_t n, __m512i v) {
+  if (room >= 16) _mm512_storeu_si512(dst, v);
+  else _mm512_mask_storeu_epi32(dst, __mmask16((1u << (n < 16 ? n : 16)) - 1u), v);
+}
+
 // Leaves [first, first + n): written as consecutive indices, sixteen a store, when they need
 // no frustum test; otherwise each tested as frustumTest() does. `count` is the caller's local
 // (a member of a struct in memory would be reloaded after every store into the output).
@@ -60,13 +67,9 @@ FAS_RT_INLINE void emitLeaves512(const Walk512& w, uint32_t& count, uint32_t fir
     return;
   }
   const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  uint32_t* const dst = nodes + count;
-  const uint32_t room = w.capacity - count;  // >= n: a cut never holds more than leaf_count
-  for (uint32_t o = 0; o < n; o += 16) {
-    const __m512i idx = _mm512_add_epi32(_mm512_set1_epi32(int(first + o)), lane);
-    if (o + 16 <= room) _mm512_storeu_si512(dst + o, idx);  // lanes past n are overwritten later
-    else _mm512_mask_storeu_epi32(dst + o, __mmask16((1u << (n - o < 16 ? n - o : 16)) - 1u), idx);
-  }
+  for (uint32_t o = 0; o < n; o += 16)  // room >= n: a cut never holds more than leaf_count
+    storeFirst(nodes + count + o, w.capacity - count - o, n - o,
+               _mm512_add_epi32(_mm512_set1_epi32(int(first + o)), lane));
   count += n;
 }
 
@@ -151,13 +154,6 @@ FAS_RT_PREFETCH void prefetchInner(const CutIndex& ix, uint32_t i) {
   __builtin_prefetch(ix.radius + i);
   __builtin_prefetch(ix.error + i);
   __builtin_prefetch(ix.node + i);
-}
-
-// A whole-vector store of the first `n` lanes at dst, masked where fewer than sixteen entries
-// of room are left.
-FAS_RT_INLINE void storeFirst(uint32_t* dst, uint32_t room, uint32_t n, __m512i v) {
-  if (room >= 16) _mm512_storeu_si512(dst, v);
-  else _mm512_mask_storeu_epi32(dst, __mmask16((1u << (n < 16 ? n : 16)) - 1u), v);
 }
 
 template <bool kCull>
